@@ -7,6 +7,7 @@ runs come from cmpmodel.simulate through monitor.synthesize, so the truth
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import math
 import pickle
@@ -78,6 +79,17 @@ def test_csv_errors_name_the_line_and_the_column(rows, line, column, words):
         mon.read_csv("\n".join(rows) + "\n")
     assert exc.value.line == line and exc.value.column == column
     assert words in str(exc.value) and f"line {line}" in str(exc.value) and column in str(exc.value)
+
+
+@pytest.mark.parametrize("good_rows", [0, 1, 3])
+def test_csv_syntax_errors_name_the_line_of_the_bad_field(good_rows):
+    """A field over the csv module's size limit is reported on its own line, not the last good one."""
+    rows = [",".join(mon.CSV_COLUMNS)] + [f"{i / 10},50,6,2e4,1,2" for i in range(good_rows)]
+    rows.append("9," + "7" * (csv.field_size_limit() + 10) + ",6,2e4,1,2")
+    with pytest.raises(mon.CsvError, match="field larger than field limit") as exc:
+        mon.read_csv("\n".join(rows) + "\n")
+    assert exc.value.line == good_rows + 2
+    assert f"line {good_rows + 2}" in str(exc.value)
 
 
 def test_csv_file_too_large_empty_and_too_short():

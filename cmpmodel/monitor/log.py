@@ -241,8 +241,8 @@ def read_csv(text: str | bytes, *, max_bytes: int | None = None, max_rows: int |
                                        line=line, column=c)
                     prev_t = x
                 cols[c].append(x)
-    except csv.Error as exc:
-        raise CsvError(str(exc), line=line) from None
+    except csv.Error as exc:  # raised reading the failing row: its line, not the last good one
+        raise CsvError(str(exc), line=reader.line_num) from None
     if len(cols["time_s"]) < 2:
         raise CsvError(f"at least 2 data rows are needed, got {len(cols['time_s'])}", line=line)
     return TorqueLog(t=np.array(cols["time_s"]), roller_torque=np.array(cols["roller_torque_Nm"]),
