@@ -12,7 +12,10 @@ viser runs its own HTTP and websocket server on a port of its own
   subprotocol the client asked for: viser reads the client's version from it
   and closes with code 1002 on a mismatch, which is relayed back unchanged.
   The path tells :class:`~app.scene.SceneManager` which tab the new viser
-  client belongs to.
+  client belongs to. The relay shows viser the manager's key in a header:
+  viser's port refuses (403) every page and websocket request without it
+  (:mod:`app.scene.guard`), so the proxy's origin, host and CSP checks cannot
+  be side-stepped by opening viser's port directly.
 
 viser's client retries a dropped connection only while its page has the
 keyboard focus, which an embedded view never has while someone works the
@@ -46,6 +49,7 @@ from websockets.asyncio.client import connect
 from websockets.exceptions import ConnectionClosed, InvalidHandshake, InvalidStatus
 
 from .scene import TAB_ID, UPSTREAM_PREFIX, SceneManager
+from .scene.guard import PROXY_HEADER
 
 log = logging.getLogger("cmp_explorer.viser_proxy")
 
@@ -110,7 +114,8 @@ class ViserProxy:
         try:
             upstream = await connect(f"ws://127.0.0.1:{port}{UPSTREAM_PREFIX}{tab}",
                                      subprotocols=offered or None, max_size=None, compression=None,
-                                     open_timeout=10, ping_interval=None)
+                                     open_timeout=10, ping_interval=None,
+                                     additional_headers={PROXY_HEADER: self.manager.proxy_key})
         except (TimeoutError, OSError, InvalidHandshake, InvalidStatus) as exc:
             log.warning("3D view %s: viser is not reachable on port %s: %s", tab, port, exc)
             await websocket.close(code=1011, reason="3D view server unavailable")

@@ -43,6 +43,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from cmp_explorer.scene import SceneManager  # noqa: E402
+from cmp_explorer.scene.guard import PROXY_HEADER  # noqa: E402
 
 from bench._common import start_server  # noqa: E402
 from cmpmodel import Params  # noqa: E402
@@ -69,8 +70,9 @@ def frame_names(data: bytes, zstd: zstandard.ZstdDecompressor) -> set[str]:
 class Viewer:
     """A headless viser client: reads every frame and notes when each node was updated."""
 
-    def __init__(self, url: str):
-        self.ws = connect(url, subprotocols=[PROTOCOL], max_size=None, compression=None, open_timeout=30)
+    def __init__(self, url: str, headers: dict | None = None):
+        self.ws = connect(url, subprotocols=[PROTOCOL], max_size=None, compression=None, open_timeout=30,
+                          additional_headers=headers)
         self.ws.send(camera_message())
         self.frames: list[tuple[float, set[str]]] = []
         self.lock = threading.Lock()
@@ -195,7 +197,7 @@ def measure_rebuild_vs_move(frames: int = 300, rebuilds: int = 12) -> dict:
     """In this process: build the world for a client, apply new parameters, move one frame."""
     manager = SceneManager()
     port = manager.start()
-    viewer = Viewer(f"ws://127.0.0.1:{port}/tab/bench-inproc")
+    viewer = Viewer(f"ws://127.0.0.1:{port}/tab/bench-inproc", {PROXY_HEADER: manager.proxy_key})
     try:
         deadline = time.monotonic() + 30
         while manager.find("bench-inproc") is None or not manager.find("bench-inproc").connected:

@@ -378,3 +378,31 @@ def test_viser_listens_on_loopback_whatever_the_explorer_is_bound_to():
         assert listeners(port) == {"0100007F"}  # 127.0.0.1 and nothing else, no IPv6 wildcard
     finally:
         app.state.scene.close()
+
+
+# -- viser's own port answers the proxy only ---------------------------------------------------------
+def test_viser_port_refuses_pages_and_websockets_that_do_not_come_through_the_proxy():
+    from cmp_explorer.scene.guard import PROXY_HEADER
+    from websockets.exceptions import InvalidStatus
+
+    app = create_app(Settings(warmup=False))
+    manager = app.state.scene
+    try:
+        port = manager.start()
+        for path in ("/", "/index.html", "/tab/x"):  # viser's client page, by any name
+            r = httpx.get(f"http://127.0.0.1:{port}{path}", timeout=10)
+            assert r.status_code == 403 and "explorer's own address" in r.text
+            assert "<script" not in r.text
+        for headers in (None, {PROXY_HEADER: "guess"}, {PROXY_HEADER: manager.proxy_key[:-1]}):
+            with pytest.raises(InvalidStatus) as exc:
+                connect(f"ws://127.0.0.1:{port}/tab/direct", subprotocols=[PROTOCOL], open_timeout=10,
+                        additional_headers=headers)
+            assert exc.value.response.status_code == 403
+        assert manager.find("direct") is None  # no session came of it
+        # the key the proxy sends opens it, and a second app's manager has a key of its own
+        with connect(f"ws://127.0.0.1:{port}/tab/direct", subprotocols=[PROTOCOL], open_timeout=10,
+                     additional_headers={PROXY_HEADER: manager.proxy_key}) as ws:
+            assert ws.subprotocol == PROTOCOL
+        assert create_app(Settings(warmup=False)).state.scene.proxy_key != manager.proxy_key
+    finally:
+        manager.close()

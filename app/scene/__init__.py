@@ -23,6 +23,7 @@ nodes      one class per part (belt, platen, orbital pad, wafer, carrier, condit
            holding its viser handles, with ``build``, ``apply`` and ``frame``
 session    one tab: parameters, view options, clock, and its world once connected
 manager    the viser server, the sessions of all tabs, the animation loop
+guard      viser's own port answers only requests carrying the proxy's key
 ========== ==========================================================================
 
 What the view shows, and where it follows the model:

@@ -14,12 +14,14 @@ import contextlib
 import io
 import logging
 import re
+import secrets
 import threading
 import time
 import warnings
 
 from cmpmodel.errors import ParameterError
 
+from .guard import proxy_only
 from .session import SceneSession
 
 log = logging.getLogger("cmp_explorer.scene")
@@ -62,6 +64,8 @@ class SceneManager:
         self.frame_rate = frame_rate
         self.max_sessions, self.idle_seconds = max_sessions, idle_seconds
         self.server = None
+        #: What the proxy sends viser in :data:`~app.scene.guard.PROXY_HEADER` (see :mod:`app.scene.guard`).
+        self.proxy_key = secrets.token_urlsafe(32)
         self.sessions: dict[str, SceneSession] = {}
         self._lock = threading.RLock()
         self._stop = threading.Event()
@@ -74,7 +78,8 @@ class SceneManager:
             if self.server is None:
                 import viser
 
-                with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner; we log
+                # viser prints a banner (we log); its port answers only requests with our key
+                with contextlib.redirect_stdout(io.StringIO()), proxy_only(self.proxy_key):
                     server = viser.ViserServer(host=self.host, port=self.requested_port, verbose=False)
                 server.gui.configure_theme(show_logo=False, show_share_button=False, control_width="small")
                 server.gui.main_panel.minimize()
@@ -139,8 +144,9 @@ class SceneManager:
     def _tab_of(self, client) -> str:
         """The tab a viser client belongs to, from the path its websocket was opened on.
 
-        The proxy opens the upstream connection on ``/tab/<id>``. A client that
-        connected to viser's own port directly gets a tab of its own.
+        The proxy opens the upstream connection on ``/tab/<id>``; a connection
+        without the proxy's key never gets here (:mod:`app.scene.guard`). A
+        proxied path without a valid tab id gets a tab of its own.
         """
         path = _handshake_path(self.server, client.client_id).partition("?")[0]
         if path.startswith(UPSTREAM_PREFIX) and TAB_ID.match(path[len(UPSTREAM_PREFIX):]):
