@@ -22,7 +22,7 @@ log = logging.getLogger("cmp_explorer")
 #: Measured compile time of each module's kernels with an empty numba cache on a 2-core machine [s]
 #: (the relative weights give the estimate of the time left; the first module done rescales them).
 COMPILE_SECONDS = {"integrals": 1.0, "torque": 2.5, "friction": 1.0, "conditioning": 14.0, "pattern": 0.0,
-                   "simulate": 4.0, "monitor": 12.0}
+                   "simulate": 4.0, "monitor": 12.0, "belt": 3.0}
 
 
 class Warmup:

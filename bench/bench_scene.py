@@ -5,7 +5,7 @@ proxied websocket ``/scene/viewer/<tab>`` exactly as viser's browser client does
 ``viser-v<version>``, a camera message, then it reads and decodes every frame). Measured:
 
 - **updates/s**: frames carrying a carrier-rotation update that reach the viewer while animating
-  (target >= 20);
+  (target >= 30, one scene update a frame at 30 frames/s);
 - **parameter change -> frame**: from sending ``PUT /api/scene/<tab>`` with a new carrier speed to
   the arrival at the viewer of the frame that recolours the wafer (target <= 200 ms); baseline in
   the same run: the round trip of ``GET /api/health``;
@@ -27,6 +27,7 @@ import argparse
 import http.client
 import json
 import os
+import subprocess
 import sys
 import threading
 import time
@@ -292,6 +293,67 @@ def measure_browser(port: int, seconds: float) -> dict:
     return out
 
 
+def swarm(port: int, viewers: int, seconds: float) -> None:
+    """Run in a process of its own: ``viewers`` headless viewers, each on its own animating tab.
+
+    Prints one JSON line: the scene updates per second each viewer received over the last
+    ``seconds`` (after every viewer is connected and its tab playing).
+    """
+    tabs = [f"bench-many-{i}" for i in range(viewers)]
+    for tab in tabs:
+        request(port, "PUT", f"/api/scene/{tab}", {"time": {"playing": True, "slow_motion": 0.2}})
+    crowd = [Viewer(f"ws://127.0.0.1:{port}/scene/viewer/{tab}") for tab in tabs]
+    for tab in tabs:
+        wait_connected(port, tab)
+    print(json.dumps({"connected": True}), flush=True)
+    time.sleep(1.0)
+    t0 = time.perf_counter()
+    time.sleep(seconds)
+    t1 = time.perf_counter()
+    rates = [v.count(t0, t1, "/carrier#SetOrientationMessage") / (t1 - t0) for v in crowd]
+    for v in crowd:
+        v.close()
+    print(json.dumps({"updates_per_s": rates}), flush=True)
+
+
+def measure_many(port: int, viewers: int, seconds: float) -> dict:
+    """API latency while ``viewers`` animating 3D views are connected (viewers in another process).
+
+    Baseline in the same run: the same requests before the viewers connect. The requests are what
+    a page sends on a slider step: ``POST /api/torques`` and ``GET /api/health``.
+    """
+    body = {"process": {"pad_speed": 2.0}}
+
+    def api_ms(n: int) -> list[float]:
+        out = []
+        for i in range(n):
+            body["process"]["pad_speed"] = 2.0 + 1e-3 * i
+            t0 = time.perf_counter()
+            request(port, "POST", "/api/torques", body)
+            out.append((time.perf_counter() - t0) * 1e3)
+            time.sleep(0.05)
+        return out
+
+    base = api_ms(40)
+    crowd = subprocess.Popen([sys.executable, "-c", "import sys; sys.path.insert(0, sys.argv[1]); "
+                              "from bench.bench_scene import swarm; "
+                              "swarm(int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]))",
+                              str(ROOT), str(port), str(viewers), str(seconds)],
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        json.loads(crowd.stdout.readline())  # every viewer connected
+        time.sleep(0.5)
+        t_end = time.monotonic() + seconds
+        loaded, cpu0, w0 = [], cpu_seconds(SERVER_PID), time.monotonic()
+        while time.monotonic() < t_end:
+            loaded += api_ms(5)
+        cpu = (cpu_seconds(SERVER_PID) - cpu0) / (time.monotonic() - w0)
+        rates = json.loads(crowd.stdout.readline())["updates_per_s"]
+    finally:
+        crowd.wait(timeout=60)
+    return {"base_ms": base, "loaded_ms": loaded, "rates": rates, "cpu": cpu}
+
+
 SERVER_PID = 0
 
 
@@ -301,6 +363,8 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=8.0, help="wall-clock interval of each CPU measurement")
     ap.add_argument("--trials", type=int, default=40, help="parameter changes timed")
     ap.add_argument("--browser", action="store_true", help="also measure with headless Chromium")
+    ap.add_argument("--viewers", type=int, default=20,
+                    help="animating 3D views connected at once for the API-latency run (0: skip it)")
     args = ap.parse_args()
 
     inproc = measure_rebuild_vs_move()
@@ -309,6 +373,7 @@ def main() -> int:
     failed = False
     try:
         h = measure_headless(port, args.seconds, args.trials)
+        many = measure_many(port, args.viewers, args.seconds) if args.viewers else None
         b = measure_browser(port, args.seconds) if args.browser else None
     finally:
         proc.terminate()
@@ -323,7 +388,7 @@ def main() -> int:
     print("\nHeadless viewer on the proxied websocket, one animating tab:")
     ups = h["updates_per_s"]
     print(f"  scene updates reaching the viewer  {ups:7.1f} /s   (all frames {h['frames_per_s']:.1f} /s)"
-          f"   target >= 20 /s: {verdict(ups >= 20)}")
+          f"   target >= 30 /s: {verdict(ups >= 29.5)}")
     lat, put, health = h["latency_ms"], h["put_ms"], h["health_ms"]
     print(f"  parameter change -> frame at viewer p50 {pct(lat, 50):6.1f} ms  p95 {pct(lat, 95):6.1f} ms  "
           f"max {max(lat):6.1f} ms   target <= 200 ms: {verdict(pct(lat, 95) <= 200)}")
@@ -342,6 +407,15 @@ def main() -> int:
           f"{pct(bm, 50) / pct(am, 50):.1f}x")
     print(f"  one animation frame (move) p50 {pct(mm, 50):7.2f} ms   rebuild / move = "
           f"{pct(bm, 50) / pct(mm, 50):.1f}x")
+    if many is not None:
+        rates, base, loaded = many["rates"], many["base_ms"], many["loaded_ms"]
+        print(f"\n{len(rates)} animating 3D views connected at once (viewers in another process):")
+        print(f"  scene updates per viewer  min {min(rates):5.1f} /s  median {np.median(rates):5.1f} /s"
+              f"   target >= 15 /s: {verdict(min(rates) >= 15)}")
+        print(f"  POST /api/torques  p50 {pct(loaded, 50):6.1f} ms  p95 {pct(loaded, 95):6.1f} ms   "
+              f"target p95 <= 20 ms: {verdict(pct(loaded, 95) <= 20)}")
+        print(f"    (without viewers p50 {pct(base, 50):.1f} ms, p95 {pct(base, 95):.1f} ms; p95 ratio "
+              f"{pct(loaded, 95) / pct(base, 95):.1f}x; server CPU {100 * many['cpu']:.0f} % of a core)")
     if b is not None:
         print("\nHeadless Chromium with the explorer page and its 3D view (software WebGL):")
         asked = "all" if b["update_rate"] is None else f"{b['update_rate']:g} /s"

@@ -90,7 +90,7 @@ __all__ = [
 #: Modules whose numba kernels :func:`warmup` compiles (each defines ``_warmup()``), in the order a
 #: page opening at once needs them: torques and E maps first, the monitor last.
 KERNEL_MODULES = ("integrals", "torque", "friction", "conditioning", "conditioned_region", "coverage",
-                  "pattern", "simulate", "monitor")
+                  "pattern", "simulate", "monitor", "belt")
 
 
 def warmup(modules=None, on_ready=None) -> list[str]:

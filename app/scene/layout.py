@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cmpmodel import conditioning
+from cmpmodel.belt import BeltLoop, Trail, conditioned_trail, loop_points
 from cmpmodel.params import Params
 
 MAX_TRAIL = 1024  # trail samples (band footprints) per client, at most
@@ -66,28 +66,20 @@ class BeltLayout:
         reach = max(params.wafer.radius, sweep)
         return cls(length=L, roller_radius=r, span=0.5 * (L - 2.0 * math.pi * r), width=2.3 * reach)
 
+    @property
+    def loop(self) -> BeltLoop:
+        """The loop as :mod:`cmpmodel.belt` takes it."""
+        return BeltLoop(span=self.span, roller_radius=self.roller_radius, top_z=PAD_Z)
+
     def place(self, u, y, lift=0.0):
         """Points of the belt surface at arc coordinates ``u`` and lateral positions ``y``.
 
         ``lift`` moves the point off the surface along its outward normal [m].
         Returns positions (..., 3) [m] and the tilt angle theta of the surface
-        about +y (the outward normal is (sin theta, 0, cos theta)).
-
-        The loop is a stadium: the surface point is c + (r + lift) n(theta) with
-        c = (c_x, -r) on the roller axis line, theta growing from 0 to pi over
-        the front roller and from pi to 2 pi over the rear one, and c_x moving
-        with u along the straight runs only.
+        about +y (the outward normal is (sin theta, 0, cos theta)); the loop is
+        the stadium of :mod:`cmpmodel.belt`.
         """
-        s, r, L = self.span, self.roller_radius, self.length
-        u = np.mod(np.asarray(u, dtype=float), L)
-        arc = math.pi * r
-        theta = np.clip((u - s) / r, 0.0, math.pi) + np.clip((u - 2 * s - arc) / r, 0.0, math.pi)
-        c_x = np.clip(u, 0.0, s) - np.clip(u - s - arc, 0.0, s) - 0.5 * s
-        reach = r + np.asarray(lift, dtype=float)
-        x = c_x + reach * np.sin(theta)
-        z = (PAD_Z - r) + reach * np.cos(theta)
-        x, y, z = np.broadcast_arrays(x, np.asarray(y, dtype=float), z)
-        return np.stack([x, y, z], axis=-1), np.broadcast_to(theta, x.shape)
+        return loop_points(u, y, self.loop, lift)
 
     def u_of_x(self, x):
         """Arc coordinate of the top-run point above tool-frame x [m]."""
@@ -142,18 +134,8 @@ class ConditionerLayout:
                    visual_delay=(distance / v) if v > 0 else math.inf, model_delay=c.delay)
 
 
-@dataclass
-class TrailFrame:
-    """Disk-center trail on the belt at one instant (arrays of :func:`trail_sampling` size, unused
-    entries masked)."""
-
-    positions: np.ndarray  # (M, 3) band centres on the belt [m]
-    wxyz: np.ndarray  # (M, 4) orientation of the footprint (normal of the belt surface)
-    weights: np.ndarray  # (M,) forgetting weight beta^k [-]
-    cycles: np.ndarray  # (M,) k, belt cycles since laid
-    valid: np.ndarray  # (M,) bool
-    laid_at: np.ndarray  # (M,) laying time s [s]
-    theta: np.ndarray  # (M,) tilt of the belt surface about +y [rad]
+#: The conditioned trail at one instant (:class:`cmpmodel.belt.Trail`).
+TrailFrame = Trail
 
 
 def trail_window(params: Params) -> tuple[float, int]:
@@ -181,7 +163,7 @@ def trail_sampling(params: Params) -> tuple[float, int]:
     return ds, next(n for n in TRAIL_SIZES if n >= needed)
 
 
-def trail_frame(params: Params, belt: BeltLayout, cond: ConditionerLayout, t: float) -> TrailFrame:
+def trail_frame(params: Params, layout: BeltLayout, cond: ConditionerLayout, t: float) -> TrailFrame:
     """The conditioned trail at time t: footprints of the disk laid at s <= t, carried by the belt.
 
     A pad point under the disk center at time s is at arc coordinate
@@ -190,27 +172,11 @@ def trail_frame(params: Params, belt: BeltLayout, cond: ConditionerLayout, t: fl
     (eq. 20), and it is drawn while k <= N. Laying times sit on a fixed grid
     (plus s = t), so the trail does not shimmer from frame to frame.
     """
-    v = params.process.pad_speed
     window, _ = trail_window(params)
     ds, n = trail_sampling(params)
-    head = math.floor(t / ds) * ds
-    s = np.empty(n)
-    s[0] = t
-    s[1:] = head - ds * np.arange(n - 1)
-    valid = (s >= 0.0) & (t - s <= window)
-    s_eval = np.where(valid, s, 0.0)
-    x_c, y_c = conditioning.disk_position(s_eval, params, rail_x=cond.rail_x)
-    T_p = params.belt_period
-    age = t - s_eval
-    k = np.floor(age / T_p).astype(np.int64) if math.isfinite(T_p) else np.zeros(n, np.int64)
-    valid &= k <= params.cycles
-    beta = params.conditioner.forgetting
-    weights = np.where(valid, np.power(beta, k.astype(float)), 0.0)
-    u = belt.u_of_x(x_c) + v * age
-    lift = 0.0012 + 0.0003 * (MAX_LAPS - np.minimum(k, MAX_LAPS))  # newer bands on top
-    pos, theta = belt.place(u, y_c, lift)
-    return TrailFrame(positions=pos, wxyz=quat_y(theta), weights=weights, cycles=k, valid=valid,
-                      laid_at=s_eval, theta=theta)
+    # newer bands on top: 1.2 mm plus 0.3 mm for each cycle younger than MAX_LAPS
+    return conditioned_trail(t, params, layout.loop, rail_x=cond.rail_x, spacing=ds, size=n, window=window,
+                             max_laps=MAX_LAPS, lift=(0.0012, 0.0003))
 
 
 @dataclass(frozen=True)

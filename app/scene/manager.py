@@ -30,6 +30,8 @@ warnings.filterwarnings("ignore", message=r"Queued a \w+ on a closed connection"
 
 #: A tab id: what the page may put into the viewer address.
 TAB_ID = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
+#: Share of each animation tick that frames may take at most; the rest is left to the API [-].
+BUSY_SHARE = 0.6
 #: Path under which the proxy connects to viser for a tab (viser sees ``/tab/<id>``).
 UPSTREAM_PREFIX = "/tab/"
 
@@ -55,7 +57,7 @@ class SceneManager:
     because viser moves to the next port when the one asked for is taken.
     """
 
-    def __init__(self, *, host: str = "127.0.0.1", port: int = 0, frame_rate: float = 25.0,
+    def __init__(self, *, host: str = "127.0.0.1", port: int = 0, frame_rate: float = 30.0,
                  max_sessions: int = 64, idle_seconds: float = 900.0):
         if not (1.0 <= frame_rate <= 120.0):
             raise ParameterError("frame_rate", f"got {frame_rate!r}; allowed: [1, 120] frames per second",
@@ -175,15 +177,25 @@ class SceneManager:
 
     # -- animation -------------------------------------------------------------------
     def _animate(self) -> None:
-        """Push a frame to each playing session at its update rate, until :meth:`close`."""
+        """Push a frame to each playing session at its update rate, until :meth:`close`.
+
+        Each tick serves the sessions that are due, the longest-waiting first,
+        for at most :data:`BUSY_SHARE` of the tick: when many views animate at
+        once and their frames cannot all be made, each view gets the same
+        lower rate (none starves), and the rest of every tick is left to the
+        API, whose requests share the interpreter with this loop.
+        """
         period = 1.0 / self.frame_rate
         next_tick = time.monotonic()
         while not self._stop.is_set():
-            now = time.monotonic()
+            start = time.monotonic()
             with self._lock:
-                sessions = [s for s in self.sessions.values() if s.connected and s.clock.playing
-                            and now - s.last_push >= 1.0 / (s.update_rate or self.frame_rate) - 0.5 * period]
-            for s in sessions:
+                due = [s for s in self.sessions.values() if s.connected and s.clock.playing
+                       and start - s.last_push >= 1.0 / (s.update_rate or self.frame_rate) - 0.5 * period]
+            due.sort(key=lambda s: s.last_push)
+            for s in due:
+                if time.monotonic() - start > BUSY_SHARE * period:
+                    break  # the others are first in line next tick
                 try:
                     s.push()
                 except Exception:  # one broken view must not stop the others

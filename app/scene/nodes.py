@@ -46,6 +46,7 @@ from .layout import (
     BeltLayout,
     ConditionerLayout,
     SceneLayout,
+    TrailFrame,
     orbital_offset,
     orbital_pad_radius,
     platen_radius,
@@ -403,13 +404,14 @@ class ConditionerNode(Part):
     rail: viser.BoxHandle  # /conditioner/rail: linear conditioner
     pivot: viser.CylinderHandle  # /conditioner/pivot: radial arm
     arm: viser.BoxHandle  # /conditioner/arm: radial arm
-    post: viser.CylinderHandle  # /conditioner/post
+    post: viser.CylinderHandle  # /conditioner/disk/post
     disk: viser.CylinderHandle  # /conditioner/disk
     bands: viser.BatchedMeshHandle  # /pad/bands
     trajectory: viser.LineSegmentsHandle  # /pad/trajectory
     params: Params | None = _state()
     layout: SceneLayout | None = _state()
     shown: bool = _state(False)
+    _drawn: TrailFrame | None = _state()  # the trail last shown
 
     @classmethod
     def build(cls, scene: viser.SceneApi, params: Params, view: ViewOptions) -> ConditionerNode:
@@ -420,9 +422,11 @@ class ConditionerNode(Part):
             rail=scene.add_box("/conditioner/rail", dimensions=(0.04, 1.0, 0.03), color=(120, 128, 138)),
             pivot=scene.add_cylinder("/conditioner/pivot", radius=0.03, height=0.16, color=(120, 128, 138)),
             arm=scene.add_box("/conditioner/arm", dimensions=(1.0, 0.03, 0.02), color=(140, 148, 158)),
-            post=scene.add_cylinder("/conditioner/post", radius=0.012, height=0.14, color=(110, 116, 124)),
             disk=scene.add_cylinder("/conditioner/disk", radius=1.0, height=0.016, color=(60, 66, 74),
                                     radial_segments=48),
+            # a child of the disk, so one pose update a frame moves both
+            post=scene.add_cylinder("/conditioner/disk/post", radius=0.012, height=0.14,
+                                    color=(110, 116, 124), position=(0.0, 0.0, 0.077)),
             bands=scene.add_batched_meshes_simple(
                 "/pad/bands", dv, df, batched_wxyzs=np.tile([1.0, 0, 0, 0], (n, 1)),
                 batched_positions=np.zeros((n, 3)), batched_scales=np.zeros(n),
@@ -447,6 +451,7 @@ class ConditionerNode(Part):
         self.pivot.position = (cond.pivot_x, 0.0, 0.08)
         self.arm.dimensions = (c.arm_length, 0.03, 0.02)
         self.params, self.layout, self.shown = params, layout, linear
+        self._drawn = None  # new disk radius or colours: send the bands whole
 
     def frame(self, t: float) -> None:
         if not self.shown:
@@ -457,7 +462,6 @@ class ConditionerNode(Part):
         x_c, y_c = conditioning.disk_position(np.array([t_disk]), params, rail_x=cond.rail_x)
         x_c, y_c = float(x_c[0]), float(y_c[0])
         self.disk.position = (x_c, y_c, PAD_Z + 0.008)
-        self.post.position = (x_c, y_c, PAD_Z + 0.085)
         if c.kind == "radial_arm":
             dx, dy = x_c - cond.pivot_x, y_c
             self.arm.position = (cond.pivot_x + 0.5 * dx, 0.5 * dy, 0.15)
@@ -470,8 +474,13 @@ class ConditionerNode(Part):
         bands = self.bands  # all four arrays in one atomic batch, so a new size arrives whole
         bands.batched_positions = np.where(tr.valid[:, None], tr.positions, 0.0)
         bands.batched_wxyzs = tr.wxyz
-        bands.batched_scales = np.where(tr.valid, self.params.conditioner.disk_radius, 0.0)
-        bands.batched_colors = SRGB_TO_LINEAR[band_colors(tr.weights)]
+        # scales and colours change only when a band is laid, forgotten or ages a cycle: a cheap
+        # comparison here spares viser's cast-and-compare of arrays that did not change
+        if self._drawn is None or not np.array_equal(self._drawn.valid, tr.valid):
+            bands.batched_scales = np.where(tr.valid, self.params.conditioner.disk_radius, 0.0)
+        if self._drawn is None or not np.array_equal(self._drawn.weights, tr.weights):
+            bands.batched_colors = SRGB_TO_LINEAR[band_colors(tr.weights)]
+        self._drawn = tr
         # the disk-center line, every second sample, just above the bands
         keep, theta = tr.valid[::2], tr.theta[::2]
         p = np.where(keep[:, None], tr.positions[::2], tr.positions[0])
