@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from cmpmodel import Params, belt, conditioning
 
 
@@ -47,7 +48,8 @@ def test_a_bad_loop_is_refused_with_its_name():
                                window=1.0)
 
 
-@pytest.mark.parametrize("kind, t", [("linear", 0.37), ("linear", 8.4), ("radial_arm", 5.05), ("linear", 0.0)])
+@pytest.mark.parametrize("kind, t", [("linear", 0.37), ("linear", 8.4), ("radial_arm", 5.05),
+                                     ("linear", 0.0)])
 def test_conditioned_trail_is_eq_20_carried_round_the_loop(kind, t):
     params = Params.from_dict({"conditioner": {"kind": kind, "forgetting": 0.7}})
     L, r = params.tool.belt_length, 0.1

@@ -446,11 +446,21 @@ def band_sum(t, dt, n_cycles, pad, t_d, belt_length, beta, geom, first_moment, o
                     out_r[i] += wk * a_r if alive else 0.0
             else:
                 wa = wk / area
+                cached = periodic and same_n  # every sample from i0 on has its band: areas repeat every m
+                j = 0
                 for i in range(i0, n):
                     s = (t0 + i * dt if uniform else t[i]) - shift
                     if not (s >= 0.0 and (same_n or k <= n_cycles[i])):
                         continue
-                    a_s, a_r = _band(s, geom, first_moment)
+                    if cached:
+                        if i - i0 < m:
+                            cache_s[j], cache_r[j] = _band(s, geom, first_moment)
+                        a_s, a_r = cache_s[j], cache_r[j]
+                        j += 1
+                        if j == m:
+                            j = 0
+                    else:
+                        a_s, a_r = _band(s, geom, first_moment)
                     out_s[i] += wk * a_s
                     out_r[i] += wk * a_r
                     if keep:
