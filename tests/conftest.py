@@ -9,11 +9,16 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import json
 import os
 import pathlib
+import re
 import shutil
+import subprocess
 import sys
 import tempfile
+import time
+import urllib.request
 
 import pytest
 
@@ -31,6 +36,49 @@ os.environ["CMP_EXPLORER_DATABASE"] = f"sqlite:///{DATA_HOME / 'cmp-explorer' / 
 import cmp_explorer.studies.db as _studies_db  # noqa: E402 (after the environment above)
 
 _studies_db.user_data_dir = lambda appname, appauthor=None: str(DATA_HOME / appname)
+
+
+def started_at(proc, pattern: str = r"http://127\.0\.0\.1:(\d+)/") -> re.Match:
+    """The match of ``pattern`` in the first line an explorer subprocess printed (its address).
+
+    Fails with everything the process printed when the line is not its address.
+    """
+    line = proc.stdout.readline()
+    m = re.search(pattern, line)
+    if not m:
+        proc.kill()
+        raise AssertionError(f"the explorer did not start: {line!r} {proc.stdout.read()}")
+    return m
+
+
+def wait_health(base: str, *, warm: bool = False, timeout: float = 900.0, proc=None) -> dict:
+    """Poll ``GET base/api/health`` until it answers (with ``warm``: until it reports the kernels compiled).
+
+    A cold numba cache compiles every kernel first, minutes on a busy 2-core machine: hence the long
+    default. Returns the last health document; fails when ``timeout`` passes or ``proc`` exits first.
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            with urllib.request.urlopen(f"{base}/api/health", timeout=5) as r:
+                health = json.load(r)
+            if health["warm"] or not warm:
+                return health
+        except OSError:
+            pass
+        if time.monotonic() > deadline or (proc is not None and proc.poll() is not None):
+            raise AssertionError(f"the explorer at {base} did not become {'warm' if warm else 'ready'}")
+        time.sleep(0.1)
+
+
+def stop(proc, timeout: float = 60.0) -> None:
+    """SIGTERM a server subprocess; kill it if it has not exited after ``timeout`` seconds."""
+    proc.terminate()
+    try:
+        proc.wait(timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
 
 
 def make_app(**settings):
