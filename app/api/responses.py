@@ -2,7 +2,11 @@
 
 Arrays go out as plain JSON lists (non-finite entries as ``null``); every
 series endpoint can also answer ``?format=csv`` with one column per series,
-the unit in the header (``t [s]``). A large table or JSON document is
+the unit in the header (``t [s]``). By default a CSV holds SI values at full
+precision (Python's shortest round-trip repr); ``&digits=10`` rounds them to
+significant digits and ``&unit=m/s:ft/min`` (repeatable) writes every column of
+SI unit ``m/s`` in ft/min instead, its header naming the unit written
+(:class:`CsvOptions`). A large table or JSON document is
 streamed (:class:`Streamed`): formatted and sent block by block, so an export
 never exists whole in memory and a client that reads slowly holds only one
 block.
@@ -13,12 +17,17 @@ from __future__ import annotations
 import io
 import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Annotated, Any, Literal
 
 import numpy as np
 import orjson
-from fastapi import Query
+from fastapi import Depends, Query
 from fastapi.responses import Response, StreamingResponse
+
+from cmpmodel import units as unit_table
+
+from .errors import InputError, error_item
 
 #: The ``?format=`` query parameter of every series endpoint.
 Format = Literal["json", "csv"]
@@ -31,6 +40,56 @@ JSON_STREAM_BYTES = 4 * 1024 * 1024
 
 #: Route argument for ``?format=json|csv`` (``fmt: FormatQuery = "json"``).
 FormatQuery = Annotated[Format, Query(alias="format", description="json, or csv for a table")]
+
+
+@dataclass(frozen=True)
+class CsvOptions:
+    """How a CSV table writes its numbers.
+
+    Attributes
+    ----------
+    digits : int or None
+        Significant digits of every float (None: full precision, the shortest text that reads back
+        as the same double).
+    units : mapping of str to str
+        SI unit -> the unit to write its columns in (e.g. ``{"m/s": "ft/min"}``); a column whose
+        unit is not a key stays SI.
+    """
+
+    digits: int | None = None
+    units: Mapping[str, str] = field(default_factory=dict)
+
+
+#: Full precision, SI: what ``?format=csv`` writes without further options.
+SI_CSV = CsvOptions()
+
+
+def csv_options(
+        digits: Annotated[int | None, Query(ge=1, le=17, description="CSV only: significant digits of "
+                                            "every number (default: full precision)")] = None,
+        unit: Annotated[list[str] | None, Query(description="CSV only: `SI:unit` (e.g. `m/s:ft/min`, "
+                                                "repeatable): write the columns of that SI unit in "
+                                                "that unit; the header names it")] = None,
+) -> CsvOptions:
+    """The CSV options of a request's query (``&digits=``, ``&unit=``); a 422 naming a pair that is
+    not ``SI unit:unit of the same quantity``."""
+    pairs: dict[str, str] = {}
+    si_units = set(unit_table.SI_UNITS.values())
+    for item in unit or []:
+        si, sep, target = item.partition(":")
+        ok = sep and si in si_units and target in unit_table.UNITS and \
+            unit_table.quantity_of(target) == unit_table.quantity_of(si)
+        if not ok:
+            raise InputError([error_item(["unit"], f"query parameter unit: {item!r} is not 'SI unit:unit' "
+                                         "of one quantity", item,
+                                         "SI units " + ", ".join(sorted(si_units)) + "; units "
+                                         + ", ".join(unit_table.UNITS), source="query")])
+        pairs[si] = target
+    return CsvOptions(digits=digits, units=pairs)
+
+
+#: Route argument for the CSV options (``csv: CsvQuery``), passed on to :func:`csv_response`.
+CsvQuery = Annotated[CsvOptions, Depends(csv_options)]
 
 
 def jsonable(obj: Any) -> Any:
@@ -92,60 +151,78 @@ class Streamed(StreamingResponse):
                 callback()
 
 
-def _csv_table(columns: Mapping[str, Sequence | np.ndarray], units: Mapping[str, str] | None
-               ) -> tuple[str, list[np.ndarray], int]:
+def _csv_table(columns: Mapping[str, Sequence | np.ndarray], units: Mapping[str, str] | None,
+               options: CsvOptions) -> tuple[str, list[np.ndarray], int]:
     units = units or {}
     names = list(columns)
     arrays = [np.asarray(columns[n]) for n in names]
     lengths = {len(a) for a in arrays}
     if len(lengths) > 1:
         raise ValueError(f"csv columns differ in length: {dict(zip(names, map(len, arrays), strict=True))}")
-    header = [n if units.get(n, "") in ("", None) else f"{n} [{units[n]}]" for n in names]
+    header = []
+    for i, n in enumerate(names):
+        unit = units.get(n) or ""
+        target = options.units.get(unit)
+        if target and target != unit and arrays[i].dtype.kind in "fiu":
+            arrays[i] = unit_table.from_si(arrays[i].astype(float), target)
+            unit = target
+        header.append(f"{n} [{unit}]" if unit else n)
     return ",".join(header) + "\n", arrays, lengths.pop() if lengths else 0
 
 
-def _csv_rows(arrays: list[np.ndarray], start: int, stop: int) -> str:
+def _csv_rows(arrays: list[np.ndarray], start: int, stop: int, digits: int | None) -> str:
     out = io.StringIO()
-    cols = [_column_text(a[start:stop]) for a in arrays]
+    cols = [_column_text(a[start:stop], digits) for a in arrays]
     for row in zip(*cols, strict=True):
         out.write(",".join(row))
         out.write("\n")
     return out.getvalue()
 
 
-def csv_text(columns: Mapping[str, Sequence | np.ndarray], units: Mapping[str, str] | None = None) -> str:
-    """A CSV table, one column per entry of ``columns`` (equal lengths), units in the header."""
-    header, arrays, rows = _csv_table(columns, units)
-    return header + (_csv_rows(arrays, 0, rows) if arrays else "")
+def csv_text(columns: Mapping[str, Sequence | np.ndarray], units: Mapping[str, str] | None = None,
+             options: CsvOptions = SI_CSV) -> str:
+    """A CSV table, one column per entry of ``columns`` (equal lengths), units in the header; SI unless
+    ``options`` say otherwise (``units``: the SI unit of each column)."""
+    header, arrays, rows = _csv_table(columns, units, options)
+    return header + (_csv_rows(arrays, 0, rows, options.digits) if arrays else "")
 
 
 def csv_chunks(columns: Mapping[str, Sequence | np.ndarray], units: Mapping[str, str] | None = None,
-               block: int = CSV_BLOCK_ROWS) -> Iterator[bytes]:
+               block: int = CSV_BLOCK_ROWS, options: CsvOptions = SI_CSV) -> Iterator[bytes]:
     """:func:`csv_text` as UTF-8 blocks of ``block`` rows (the header first); joined, the same bytes."""
-    header, arrays, rows = _csv_table(columns, units)
+    header, arrays, rows = _csv_table(columns, units, options)
     yield header.encode()
     if arrays:
         for start in range(0, rows, block):
-            yield _csv_rows(arrays, start, min(start + block, rows)).encode()
+            yield _csv_rows(arrays, start, min(start + block, rows), options.digits).encode()
 
 
-def _column_text(a: np.ndarray) -> list[str]:
+def _float_text(x: float, digits: int | None) -> str:
+    """``x`` as CSV text: empty when not finite; ``digits`` significant digits, written as the shortest
+    text of the rounded value (0.6000000000000001 at 10 digits is ``0.6``)."""
+    if not math.isfinite(x):
+        return ""
+    return repr(x) if digits is None else repr(float(f"{x:.{digits}g}"))
+
+
+def _column_text(a: np.ndarray, digits: int | None = None) -> list[str]:
     if a.dtype.kind in "fc":
-        return ["" if not math.isfinite(x) else repr(float(x)) for x in a.tolist()]
+        return [_float_text(float(x), digits) for x in a.tolist()]
     if a.dtype.kind == "b":
         return ["true" if x else "false" for x in a.tolist()]
     return [str(x) for x in a.tolist()]
 
 
-def csv_response(columns: Mapping[str, Any], units: Mapping[str, str] | None, filename: str) -> Response:
+def csv_response(columns: Mapping[str, Any], units: Mapping[str, str] | None, filename: str,
+                 options: CsvOptions = SI_CSV) -> Response:
     """A downloadable CSV table (see :func:`csv_text`); streamed block by block (:class:`Streamed`)
     beyond :data:`CSV_BLOCK_ROWS` rows."""
     headers = {"Content-Disposition": f'attachment; filename="{filename}"'}
     media_type = "text/csv; charset=utf-8"
     rows = max((len(v) for v in columns.values()), default=0)
     if rows <= CSV_BLOCK_ROWS:
-        return Response(csv_text(columns, units), media_type=media_type, headers=headers)
-    return Streamed(csv_chunks(columns, units), media_type=media_type, headers=headers)
+        return Response(csv_text(columns, units, options), media_type=media_type, headers=headers)
+    return Streamed(csv_chunks(columns, units, options=options), media_type=media_type, headers=headers)
 
 
 def _dumps(obj: Any) -> bytes:

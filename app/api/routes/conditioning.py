@@ -16,7 +16,7 @@ from ...schemas import ConditioningRequest
 from ..deps import model_errors, params_from
 from ..errors import InputError, error_item
 from ..limits import AppLimits, Limits
-from ..responses import FastJSONResponse, FormatQuery, csv_response
+from ..responses import SI_CSV, CsvQuery, FastJSONResponse, FormatQuery, csv_response
 
 router = APIRouter(prefix="/conditioning", tags=["conditioning"])
 
@@ -157,7 +157,7 @@ def compute(body: ConditioningRequest, limits: Limits):
 def conditioning_series(limits: AppLimits, body: ConditioningRequest | None = None, fmt: FormatQuery = "json",
                         part: Annotated[Literal["series", "coverage"],
                                         Query(description="CSV only: the time series or the coverage map")]
-                        = "series"):
+                        = "series", csv_opts: CsvQuery = SI_CSV):
     """Over ``window.duration`` (default two sweeps, 2 T_c): the disk-center trajectories on an
     infinite pad for both mechanisms and on the belt (Fig. 9, eqs. 15-17), the band under the wafer
     and its signed/unsigned areas (eqs. 18, 21), the factors lambda_s, lambda_r (eqs. 19-20,
@@ -168,10 +168,10 @@ def conditioning_series(limits: AppLimits, body: ConditioningRequest | None = No
         if part == "coverage":
             cov = out["coverage"]
             if cov is None:
-                return csv_response({"xi": [], "y": [], "dwell": []}, UNITS, "coverage.csv")
+                return csv_response({"xi": [], "y": [], "dwell": []}, UNITS, "coverage.csv", csv_opts)
             XI, Y = np.meshgrid(cov["xi"], cov["y"])
             return csv_response({"xi": XI.ravel(), "y": Y.ravel(), "dwell": cov["dwell"].ravel()}, UNITS,
-                                "coverage.csv")
+                                "coverage.csv", csv_opts)
         tr = out["trajectory"]
         cols = {"t": out["t"]}
         for kind in (*conditioning.KINDS, "belt"):
@@ -182,5 +182,5 @@ def conditioning_series(limits: AppLimits, body: ConditioningRequest | None = No
             if out[k] is not None:
                 cols[k] = out[k]
         units = {**UNITS, **{k: UNITS[k.split("_", 1)[0]] for k in cols if k.startswith(("xi_", "y_"))}}
-        return csv_response(cols, units, "conditioning.csv")
+        return csv_response(cols, units, "conditioning.csv", csv_opts)
     return FastJSONResponse(out)

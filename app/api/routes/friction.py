@@ -17,7 +17,7 @@ from cmpmodel.outputs import units_of
 
 from ...schemas import FrictionRequest
 from ..deps import model_errors, params_from
-from ..responses import FastJSONResponse, FormatQuery, csv_response
+from ..responses import SI_CSV, CsvQuery, FastJSONResponse, FormatQuery, csv_response
 
 router = APIRouter(prefix="/friction", tags=["friction"])
 
@@ -71,7 +71,8 @@ def _regimes(f) -> list[dict]:
 
 
 @router.post("", response_model=FrictionResult, summary="Stribeck curve and the sliding speeds on the wafer")
-def stribeck_curve(body: FrictionRequest | None = None, fmt: FormatQuery = "json"):
+def stribeck_curve(body: FrictionRequest | None = None, fmt: FormatQuery = "json",
+                   csv_opts: CsvQuery = SI_CSV):
     """g (eq. 4), the steady coefficient h = g/theta + sigma2 v, its tangent c0 + c1 v at the pad
     speed under the wafer center (eq. 6), on log-spaced sliding speeds from v_s/100 up to
     ``curve.speed_max`` (default: the power of ten above 1.25 × max(largest |v_r| on the wafer, 10 v_s));
@@ -111,7 +112,7 @@ def stribeck_curve(body: FrictionRequest | None = None, fmt: FormatQuery = "json
         cols = {"speed": speed, "g": g, "h": h, "linear": linear}
         if somm:
             cols = {"speed": speed, "sommerfeld": so, "g": g, "h": h, "linear": linear}
-        return csv_response(cols, {k: UNITS[k] for k in cols}, "stribeck.csv")
+        return csv_response(cols, {k: UNITS[k] for k in cols}, "stribeck.csv", csv_opts)
     out = {"lubrication": f.lubrication, "speed": speed, "g": g, "h": h, "linear": linear, "c0": c0, "c1": c1,
            "linearization_speed": v, "speed_range": [lo, hi], "stribeck_velocity": vs, "sigma2": s2,
            "sommerfeld": None, "sommerfeld_range": None, "linearization_sommerfeld": None, "regimes": None,

@@ -12,7 +12,7 @@ from cmpmodel.outputs import units_of
 from ...schemas import MapRequest
 from ..deps import model_errors, params_from
 from ..errors import InputError, error_item
-from ..responses import FastJSONResponse, FormatQuery, csv_response
+from ..responses import SI_CSV, CsvQuery, FastJSONResponse, FormatQuery, csv_response
 
 router = APIRouter(prefix="/integrals", tags=["integrals"])
 
@@ -47,7 +47,8 @@ def _axis(body: MapRequest, name: str) -> np.ndarray:
 
 
 @router.post("/map", response_model=MapResult, summary="E-integral maps of Fig. 7")
-def e_integral_map(body: MapRequest | None = None, fmt: FormatQuery = "json"):
+def e_integral_map(body: MapRequest | None = None, fmt: FormatQuery = "json",
+                  csv_opts: CsvQuery = SI_CSV):
     """E_s(v_p, omega) (eq. 8) [m^3] and E_r(v_p, omega) (eq. 13) [m^2] on a grid; rows are carrier
     speeds, columns pad speeds. Default grid: 50-800 ft/min × 0-120 rpm at 100 × 100. The
     ``operating_point`` is the current process setting."""
@@ -61,7 +62,7 @@ def e_integral_map(body: MapRequest | None = None, fmt: FormatQuery = "json"):
     if fmt == "csv":
         V, W = np.meshgrid(pad, carrier)
         return csv_response({"pad_speed": V.ravel(), "carrier_speed": W.ravel(), "E_s": E_s.ravel(),
-                             "E_r": E_r.ravel()}, UNITS, "e_integrals_map.csv")
+                             "E_r": E_r.ravel()}, UNITS, "e_integrals_map.csv", csv_opts)
     return FastJSONResponse({
         "pad_speed": pad, "carrier_speed": carrier, "E_s": E_s, "E_r": E_r, "wafer_radius": R,
         "operating_point": {"pad_speed": params.process.pad_speed,

@@ -13,7 +13,7 @@ from cmpmodel.outputs import units_of
 
 from ...schemas import VelocityFieldRequest
 from ..deps import model_errors, params_from
-from ..responses import FastJSONResponse, FormatQuery, csv_response
+from ..responses import SI_CSV, CsvQuery, FastJSONResponse, FormatQuery, csv_response
 
 router = APIRouter(prefix="/kinematics", tags=["kinematics"])
 
@@ -42,7 +42,8 @@ class FieldResult(BaseModel):
 
 
 @router.post("", response_model=FieldResult, summary="Relative-velocity field on the wafer (eq. 1)")
-def velocity_field(body: VelocityFieldRequest | None = None, fmt: FormatQuery = "json"):
+def velocity_field(body: VelocityFieldRequest | None = None, fmt: FormatQuery = "json",
+                   csv_opts: CsvQuery = SI_CSV):
     """|v_r| (eq. 1) on an n × n grid over the wafer (null outside it), and at ring points the
     steady friction traction the pad exerts on the wafer per unit normal force,
     -h(|v_r|) v_r / |v_r| (eq. 4; it opposes the wafer's sliding). ``stick_point`` is the point
@@ -70,7 +71,7 @@ def velocity_field(body: VelocityFieldRequest | None = None, fmt: FormatQuery = 
         keep = inside.ravel()
         return csv_response({"x": X.ravel()[keep], "y": Y.ravel()[keep], "vx": vx.ravel()[keep],
                              "vy": vy.ravel()[keep], "speed": speed.ravel()[keep]}, UNITS,
-                            "velocity_field.csv")
+                            "velocity_field.csv", csv_opts)
     return FastJSONResponse({
         "x": axis, "y": axis, "speed": speed,
         "arrows": {"x": ax, "y": ay, "traction_x": tx, "traction_y": ty, "speed": a_speed},

@@ -11,7 +11,7 @@ from cmpmodel.outputs import units_of
 
 from ...schemas import PatternRequest
 from ..deps import model_errors, params_from
-from ..responses import FastJSONResponse, FormatQuery, csv_response
+from ..responses import SI_CSV, CsvQuery, FastJSONResponse, FormatQuery, csv_response
 
 router = APIRouter(prefix="/pattern", tags=["pattern"])
 
@@ -34,7 +34,8 @@ class PatternResult(BaseModel):
 
 
 @router.post("", response_model=PatternResult, summary="STI step height and pattern factor (Fig. 13)")
-def pattern_series(body: PatternRequest | None = None, fmt: FormatQuery = "json"):
+def pattern_series(body: PatternRequest | None = None, fmt: FormatQuery = "json",
+                   csv_opts: CsvQuery = SI_CSV):
     """Step height h(t) (eqs. 25, 29), contact fraction a_c(t) (eqs. 26-27, 30-31), pattern factor
     lambda_p = 1/a_c (eqs. 28, 32), the torque factor lambda_p^(n-1) of eq. (34) and the average
     pressure p lambda_p (eq. 33). Default window: 1.5 × the time to 99 % contact."""
@@ -55,5 +56,5 @@ def pattern_series(body: PatternRequest | None = None, fmt: FormatQuery = "json"
         scalars = {"contact_time": pattern.contact_time(params), "planarization_time": t_plan,
                    "time_constant": tau}
     if fmt == "csv":
-        return csv_response(out, UNITS, "pattern.csv")
+        return csv_response(out, UNITS, "pattern.csv", csv_opts)
     return FastJSONResponse({**out, **scalars, "units": UNITS})

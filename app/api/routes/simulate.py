@@ -12,7 +12,7 @@ from ...schemas import SimulateRequest, SimulationOptions
 from ..deps import model_errors, params_from
 from ..errors import InputError, error_item
 from ..limits import AppLimits, schema_with_limits
-from ..responses import FormatQuery, csv_response, json_response
+from ..responses import SI_CSV, CsvQuery, FormatQuery, csv_response, json_response
 
 router = APIRouter(prefix="/simulate", tags=["simulate"])
 
@@ -34,7 +34,7 @@ class SimulationResult(BaseModel):
 
 @router.post("", response_model=SimulationResult, summary="Torque time series of a setting or a recipe")
 def simulate_run(request: Request, limits: AppLimits, body: SimulateRequest | None = None,
-                 fmt: FormatQuery = "json"):
+                 fmt: FormatQuery = "json", csv_opts: CsvQuery = SI_CSV):
     """Spindle and roller torque over time with their parts: the base torque (exact steady, or the
     dynamic LuGre model from rest), the conditioning term dM lambda (eqs. 19, 22), the pattern term
     of eq. (34) and sensor noise; with the factors lambda_s, lambda_r, lambda_p, the step height
@@ -61,7 +61,7 @@ def simulate_run(request: Request, limits: AppLimits, body: SimulateRequest | No
         names = [n for n in result.series_names if n != "t" and (sim.series is None or n in sim.series)]
         if fmt == "csv":
             return slot.keep(csv_response({"t": result.t, **{n: getattr(result, n) for n in names}},
-                                          result.units, "simulation.csv"))
+                                          result.units, "simulation.csv", csv_opts))
         return slot.keep(json_response({
             "t": result.t, "series": {n: getattr(result, n) for n in names},
             "parts": {k: [p for p in v if p in names] for k, v in PARTS.items()},
