@@ -9,11 +9,12 @@ numbers rather than anything written in the lesson.
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from functools import lru_cache
 from pathlib import Path
 
-from cmpmodel import Params, local_sensitivity
+from cmpmodel import PARAMETERS, Params, local_sensitivity, units
 from cmpmodel.outputs import OUTPUTS, Output
 
 from .resources import lessons_dir
@@ -38,6 +39,32 @@ class LessonError(ValueError):
     pass
 
 
+#: A quantity in a lesson's text, ``{{0.70 m/s}}`` or ``{{300 nm|pattern.contact_height}}``: the page
+#: shows it in the units on screen (static/lesson_text.js, the same pattern).
+QUANTITY_TAG = re.compile(r"\{\{\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:e[-+]?\d+)?)\s+([^|}\s]+)\s*"
+                          r"(?:\|\s*([\w.]+)\s*)?\}\}")
+_SPEC_UNIT = {s.path: s.unit for s in PARAMETERS}
+
+
+def quantity_tags(text: str) -> list[tuple[float, str, str | None]]:
+    """The quantities written ``{{value unit}}`` or ``{{value unit|group.key}}`` in ``text``:
+    (value in ``unit``, ``unit``, the parameter whose unit on screen it follows or None)."""
+    return [(float(m[1]), m[2], m[3]) for m in QUANTITY_TAG.finditer(text)]
+
+
+def _check_text(text: str, where: str) -> None:
+    """Every ``{{...}}`` of ``text`` is a quantity of a known unit (following a parameter of its kind)."""
+    if text.count("{{") != len(quantity_tags(text)):
+        raise LessonError(f"{where}: write a quantity as {{{{value unit}}}} or {{{{value unit|group.key}}}}")
+    for _, unit, path in quantity_tags(text):
+        if unit not in units.UNITS:
+            raise LessonError(f"{where}: unknown unit {unit!r} in {{{{...}}}}; "
+                              f"known: {', '.join(units.UNITS)}")
+        if path is not None and (path not in _SPEC_UNIT
+                                 or units.quantity_of(_SPEC_UNIT[path]) != units.quantity_of(unit)):
+            raise LessonError(f"{where}: {path!r} is not a parameter measured like {unit!r}")
+
+
 def _need(d: dict, key: str, kind, where: str):
     if key not in d:
         raise LessonError(f"{where}: missing field {key!r}")
@@ -49,7 +76,7 @@ def _need(d: dict, key: str, kind, where: str):
 def validate(lesson: dict, where: str) -> dict:
     """Check one lesson's structure, parameters, plots and predictions; returns it."""
     for key in ("id", "title", "summary", "look"):
-        _need(lesson, key, str, where)
+        _check_text(_need(lesson, key, str, where), f"{where}.{key}")
     plots = _need(lesson, "plots", list, where)
     unknown = [x for x in plots if x not in PLOTS]
     if unknown:
@@ -65,13 +92,15 @@ def validate(lesson: dict, where: str) -> dict:
     preds = _need(lesson, "prediction", list, where)
     for i, pr in enumerate(preds):
         w = f"{where}.prediction[{i}]"
-        _need(pr, "question", str, w)
+        _check_text(_need(pr, "question", str, w), f"{w}.question")
         choices = _need(pr, "choices", list, w)
+        for j, choice in enumerate(choices):
+            _check_text(str(choice), f"{w}.choices[{j}]")
         ans = _need(pr, "answer", int, w)
         if not 0 <= ans < len(choices):
             raise LessonError(f"{w}.answer: {ans} is not an index of the {len(choices)} choices")
         for key in ("explanation", "equation"):
-            _need(pr, key, str, w)
+            _check_text(_need(pr, key, str, w), f"{w}.{key}")
         start = base
         if "params" in pr:
             try:

@@ -4,13 +4,15 @@
 // The page's measuring hooks (for benchmarks and tests): window.cmpExplorer.last (the record of
 // the last update cycle, also sent as the `cmp:updated` event), .stateKey() (equal to a record's
 // `params` when it is current), .requestsFor(plotIds), and the views (.state, .lessons, .scene,
-// .monitor, .studies, .whatif) to read from.
+// .monitor, .studies, .whatif, .presenter, .summary) to read from.
 
 import { getJSON } from "./api.js";
 import { Explorer } from "./explorer.js";
 import { Lessons } from "./lessons.js";
 import { Navigation } from "./nav.js";
 import { PLOTS } from "./plots.js";
+import { Presenter } from "./presenter.js";
+import { LessonSummary } from "./summary.js";
 import { requestsFor } from "./sources.js";
 import { watchWarmup } from "./warmup.js";
 
@@ -53,8 +55,15 @@ async function main() {
     const lessons = new Lessons(app);
     hooks.lessons = lessons;
     await lessons.init(); // a lesson in the URL sets the parameters before the first update
+    const summary = new LessonSummary(lessons);
+    const presenter = new Presenter(app, lessons, summary);
+    hooks.summary = summary;
+    hooks.presenter = presenter;
+    presenter.init(); // present=... in the URL: the plots it shows, before the first update
     const first = app.start();
     lessons.mount();
+    summary.mount();
+    presenter.mount();
     hooks.whatif?.mount();
     hooks.nav = new Navigation();
     hooks.nav.mount();

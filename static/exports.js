@@ -7,9 +7,35 @@ import { FONT_FAMILY } from "./palette.js";
 import { csvRequest } from "./sources.js";
 import { unitLabel } from "./units.js";
 
+// The parameters whose unit on screen a CSV's columns of the same SI unit are written in: what the
+// plot's axes show (speeds as the pad speed, lengths as the plot's own length).
+export const CSV_UNITS = {
+  simulate: [],
+  map: ["process.pad_speed", "process.carrier_speed"],
+  friction: ["process.pad_speed"],
+  kinematics: ["wafer.radius", "process.pad_speed"],
+  conditioning: ["conditioner.half_range"],
+  coverage: ["conditioner.half_range"],
+  pattern: ["pattern.initial_step_height", "process.pressure"],
+};
+
+// Significant digits of an exported number: more than any measurement, without float noise.
+export const CSV_DIGITS = 10;
+
+// The query asking for a CSV in the units on screen: `&digits=10&unit=m/s:ft/min&...`.
+export function csvUnitsQuery(source, state) {
+  const q = [`digits=${CSV_DIGITS}`];
+  for (const path of CSV_UNITS[source] || []) {
+    const spec = state.specs.get(path);
+    const unit = state.unitOf(path);
+    if (spec && unit !== spec.unit) q.push(`unit=${encodeURIComponent(`${spec.unit}:${unit}`)}`);
+  }
+  return q.join("&");
+}
+
 export async function exportCsv(def, state) {
   const { url, body } = csvRequest(def.csv, state);
-  saveBlob(await postForBlob(url, body), `${def.id}.csv`);
+  saveBlob(await postForBlob(`${url}&${csvUnitsQuery(def.csv, state)}`, body), `${def.id}.csv`);
 }
 
 // `data`: {source: answer or null} of the plot's sources.

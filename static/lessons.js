@@ -6,10 +6,18 @@
 // "Show me" applies the prediction's `try` change, then shows whether the pick was right, the
 // explanation, the equation and the model's own numbers before and after (from the answer endpoint).
 // The URL carries lesson=<id>&step=<n> (1-based) and, once the answer is shown, pick=<choice>
-// (1-based), so reloading or sharing the address returns to the same place.
+// (1-based; 0: shown without a pick, as a presenter may), so reloading or sharing the address returns
+// to the same place. Each step is an entry of the browser's history: Back and Forward step through
+// the lesson, restoring the step and the settings its address holds.
+//
+// Quantities in a lesson's text ({{0.70 m/s}}, lesson_text.js) and the model's numbers are shown in
+// the units on screen, the units of the plots; every answer shown is recorded for the printable
+// summary (summary.js, `onAnswer`).
 
 import { getJSON } from "./api.js";
 import { fmt } from "./format.js";
+import { lessonText } from "./lesson_text.js";
+import { unitLabel } from "./units.js";
 
 const el = (id) => document.getElementById(id);
 const clone = (x) => JSON.parse(JSON.stringify(x));
@@ -46,7 +54,12 @@ export class Lessons {
     this.revealed = false;
     this.saved = null; // what the explorer showed before the first lesson was opened
     this.seq = 0; // guards the answer request against a newer step
+    this.onAnswer = null; // (record) => void, once the model's numbers behind a shown answer are in
+    this.onLeave = null; // () => void, after the lesson is left (the presenter lays the plots out again)
   }
+
+  // Lesson text with its quantities in the units on screen, on one line.
+  text(raw) { return lessonText(String(raw ?? "").replace(/\s*\n\s*/g, " "), { state: this.state, units: this.explorer.units }); }
 
   // Before the explorer starts: the list, and the lesson of the URL applied to the state.
   async init() {
@@ -74,7 +87,7 @@ export class Lessons {
       const pick = intParam(q, "pick");
       const choices = lesson.prediction[this.step].choices.length;
       this.pick = pick !== null && pick >= 1 && pick <= choices ? pick - 1 : null;
-      this.revealed = this.pick !== null;
+      this.revealed = this.pick !== null || pick === 0;
       this.state.replace(this.#stepParams(), { origin: "lesson" });
       this.explorer.showOnly(lesson.plots, { highlight: true });
       this.#announce();
@@ -98,12 +111,49 @@ export class Lessons {
       this.#render();
       if (this.revealed) this.#showAnswer(false);
     }
+    window.addEventListener("popstate", () => this.#fromLocation());
+    this.state.subscribe((change) => { // the lesson's quantities follow the units switch
+      if (change.kind !== "units" || !this.lesson) return;
+      this.#render();
+      if (this.revealed) this.#showAnswer(false);
+    });
+  }
+
+  // Back or Forward: the lesson, step and answer of the address, with the settings it holds.
+  async #fromLocation() {
+    const q = new URLSearchParams(window.location.search);
+    const id = q.get("lesson");
+    if (!id || !this.list.some((x) => x.id === id)) {
+      if (this.lesson) this.leave({ history: false });
+      return;
+    }
+    let lesson;
+    try { lesson = await this.#get(id); } catch (_err) { return; }
+    if (!this.lesson) this.saved = this.state.snapshot();
+    const n = lesson.prediction.length;
+    const step = intParam(q, "step");
+    this.lesson = lesson;
+    this.step = step !== null && step >= 1 && step <= n ? step - 1 : 0;
+    const pick = intParam(q, "pick");
+    const choices = lesson.prediction[this.step].choices.length;
+    this.pick = pick !== null && pick >= 1 && pick <= choices ? pick - 1 : null;
+    this.revealed = this.pick !== null || pick === 0;
+    this.seq += 1;
+    this.state.fromQuery(window.location.search, { origin: "lesson" });
+    this.#layout();
+    this.#render();
+    if (this.revealed) this.#showAnswer(false);
+  }
+
+  // A new entry of the browser's history for the step about to be shown (the current one keeps its address).
+  #pushEntry() {
+    window.history.pushState(null, "", window.location.pathname + window.location.search);
   }
 
   query() {
     if (!this.lesson) return "";
     const q = new URLSearchParams({ lesson: this.lesson.id, step: String(this.step + 1) });
-    if (this.revealed && this.pick !== null) q.set("pick", String(this.pick + 1));
+    if (this.revealed) q.set("pick", String(this.pick === null ? 0 : this.pick + 1));
     return q.toString();
   }
 
@@ -203,7 +253,8 @@ export class Lessons {
       <nav class="lesson-nav" aria-label="Lesson steps">
         <button type="button" id="lesson-prev">← Previous</button>
         <button type="button" id="lesson-next">Next →</button>
-      </nav>`;
+      </nav>
+      <p class="lesson-tools"><button type="button" id="lesson-print" title="A printable record of this lesson run: each question, the pick, the model's numbers and the settings">Print summary</button></p>`;
     el("lesson-leave").addEventListener("click", () => this.leave());
     el("lesson-show").addEventListener("click", () => this.reveal());
     el("lesson-prev").addEventListener("click", () => this.#go(-1));
@@ -222,6 +273,7 @@ export class Lessons {
     }
     if (!this.lesson) this.saved = this.state.snapshot();
     const first = !this.lesson || this.lesson.id !== id;
+    this.#pushEntry();
     this.lesson = lesson;
     this.#toStep(Math.min(Math.max(step, 0), lesson.prediction.length - 1));
     this.#layout();
@@ -240,12 +292,26 @@ export class Lessons {
   #go(delta) {
     const n = this.lesson.prediction.length;
     const target = this.step + delta;
-    if (target >= 0 && target < n) { this.#toStep(target); el("lesson-question").focus?.(); return; }
+    if (target >= 0 && target < n) {
+      this.#pushEntry();
+      this.#toStep(target);
+      el("lesson-question").focus?.();
+      return;
+    }
     const i = this.list.findIndex((x) => x.id === this.lesson.id) + Math.sign(delta);
     if (i < 0) return;
     if (i >= this.list.length) { this.leave(); return; }
     this.#get(this.list[i].id).then((l) => this.open(l.id, delta < 0 ? l.prediction.length - 1 : 0));
   }
+
+  // A presenter's "next": show the answer of the open question (with or without a pick), else go on.
+  advance() {
+    if (!this.lesson) return;
+    if (!this.revealed) this.reveal({ anyway: true });
+    else this.#go(+1);
+  }
+
+  back() { if (this.lesson) this.#go(-1); }
 
   // The other views learn which lesson is open (`cmp:lesson`; e.g. the output it studies).
   #announce() {
@@ -272,10 +338,10 @@ export class Lessons {
     const index = this.list.findIndex((x) => x.id === lesson.id);
     el("lesson-count").textContent = `Lesson ${index + 1} of ${this.list.length}`;
     el("lesson-title").textContent = lesson.title;
-    el("lesson-summary").textContent = lesson.summary;
-    el("lesson-look").textContent = lesson.look.replace(/\s*\n\s*/g, " ");
+    el("lesson-summary").textContent = this.text(lesson.summary);
+    el("lesson-look").textContent = this.text(lesson.look);
     el("lesson-step").textContent = `Prediction ${this.step + 1} of ${lesson.prediction.length}`;
-    el("lesson-question").textContent = pr.question;
+    el("lesson-question").textContent = this.text(pr.question);
     el("lesson-question").tabIndex = -1;
     const box = el("lesson-choices");
     box.innerHTML = "";
@@ -284,7 +350,7 @@ export class Lessons {
       b.type = "button";
       b.className = "lesson-choice";
       b.dataset.choice = String(i);
-      b.textContent = text;
+      b.textContent = this.text(text);
       b.setAttribute("aria-pressed", String(this.pick === i));
       b.disabled = this.revealed;
       b.addEventListener("click", () => this.choose(i));
@@ -318,8 +384,9 @@ export class Lessons {
     el("lesson-show").disabled = false;
   }
 
-  reveal() {
-    if (!this.lesson || this.revealed || this.pick === null) return;
+  // Show the answer; `anyway`: also without a pick (a presenter showing the class the answer).
+  reveal({ anyway = false } = {}) {
+    if (!this.lesson || this.revealed || (this.pick === null && !anyway)) return;
     this.revealed = true;
     this.state.replace(this.#stepParams(), { origin: "lesson" });
     this.#render();
@@ -336,10 +403,11 @@ export class Lessons {
       b.classList.toggle("wrong", i === this.pick && !right);
     }
     const verdict = el("lesson-verdict");
-    verdict.className = `lesson-verdict ${right ? "right" : "wrong"}`;
-    verdict.textContent = right ? `Right: ${pr.choices[pr.answer]}.`
-      : `Not quite: the answer is “${pr.choices[pr.answer]}”.`;
-    el("lesson-explanation").textContent = pr.explanation.replace(/\s*\n\s*/g, " ");
+    const answer = this.text(pr.choices[pr.answer]);
+    verdict.className = `lesson-verdict ${this.pick === null ? "shown" : right ? "right" : "wrong"}`;
+    verdict.textContent = this.pick === null ? `The answer: ${answer}.` : right ? `Right: ${answer}.`
+      : `Not quite: the answer is “${answer}”.`;
+    el("lesson-explanation").textContent = this.text(pr.explanation);
     el("lesson-equation").textContent = pr.equation;
     el("lesson-after").textContent = Object.keys(pr.try || {}).length
       ? "The change is applied to the plots, and the sliders are free: try other values."
@@ -352,6 +420,7 @@ export class Lessons {
       el("lesson-answer").scrollIntoView({ block: "nearest" });
     }
     const key = `${lesson.id}/${index}`;
+    const pick = this.pick, params = this.state.params;
     try {
       if (!this.answers.has(key)) {
         this.answers.set(key, await getJSON(`/api/lessons/${encodeURIComponent(lesson.id)}/predictions/${index}/answer`));
@@ -362,7 +431,6 @@ export class Lessons {
     }
     if (seq !== this.seq) return; // the learner has moved on
     const a = this.answers.get(key);
-    const unit = a.unit ? ` ${a.unit}` : "";
     const changed = Object.keys(pr.try || {}).length > 0;
     numbers.dataset.quantity = a.quantity;
     numbers.dataset.before = String(a.before);
@@ -373,15 +441,19 @@ export class Lessons {
     lead.textContent = `Model: ${a.label} `;
     const values = document.createElement("strong");
     values.className = "lesson-values";
-    values.textContent = changed ? `${shown(a.before)} → ${shown(a.after)}${unit}` : `${shown(a.after)}${unit}`;
     numbers.append(lead, values);
-    const display = this.#displayUnit(a.unit);
-    if (display) { // the same numbers in the units the plots are in
-      const conv = (x) => (x === null || x === undefined ? x : this.explorer.units.toDisplay(x, display));
+    // in the units of the plots first; the SI values the model computed beside them when they differ
+    const display = this.displayUnit(a.unit);
+    const text = (unit, conv) => {
+      const u = unit ? ` ${unitLabel(unit)}` : "";
+      return changed ? `${shown(conv(a.before))} → ${shown(conv(a.after))}${u}` : `${shown(conv(a.after))}${u}`;
+    };
+    const conv = (x) => (x === null || x === undefined ? x : this.explorer.units.toDisplay(x, display));
+    values.textContent = display ? text(display, conv) : text(a.unit, (x) => x);
+    if (display) {
       const also = document.createElement("span");
       also.className = "lesson-display-units";
-      also.textContent = changed ? ` (${shown(conv(a.before))} → ${shown(conv(a.after))} ${display})`
-        : ` (${shown(conv(a.after))} ${display})`;
+      also.textContent = ` (${text(a.unit, (x) => x)})`;
       numbers.appendChild(also);
     }
     if (changed && a.kind === "ratio") {
@@ -390,18 +462,22 @@ export class Lessons {
       r.textContent = ` (× ${fmt(a.measured, 4)})`;
       numbers.appendChild(r);
     }
+    this.onAnswer?.({ lesson: lesson.id, index, pick, params, answer: a }, { fresh: focus });
   }
 
   // The unit the page shows a quantity of SI unit `unit` in, when it is another one (ft/min for m/s); null otherwise.
-  #displayUnit(unit) {
+  displayUnit(unit) {
     if (!unit) return null;
     const spec = [...this.state.specs.values()].find((s) => s.unit === unit);
     const display = spec ? this.state.unitOf(spec.path) : null;
     return display && display !== unit ? display : null;
   }
 
-  leave() {
+  // `history`: a new entry of the browser's history for the explorer without the lesson (Back returns
+  // to the lesson); false when Back itself left the lesson (the address then holds the settings).
+  leave({ history = true } = {}) {
     if (!this.lesson) return;
+    if (history) this.#pushEntry();
     this.lesson = null;
     this.seq += 1;
     this.explorer.showOnly(null);
@@ -412,11 +488,14 @@ export class Lessons {
     this.#lockControls(false);
     const saved = this.saved;
     this.saved = null;
-    if (saved) {
+    if (!history) {
+      this.state.fromQuery(window.location.search, { origin: "lesson" });
+    } else if (saved) {
       this.state.restore(saved, { origin: "lesson" });
     } else {
       this.explorer.syncUrl();
     }
-    el("lessons-button")?.focus();
+    this.onLeave?.();
+    if (history) el("lessons-button")?.focus();
   }
 }

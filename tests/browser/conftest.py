@@ -9,6 +9,7 @@ closed afterwards.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import subprocess
@@ -207,3 +208,45 @@ def block_outside(page, base_url: str) -> list[str]:
 def no_sideways_overflow(page) -> bool:
     """Whether nothing sticks out of the viewport sideways."""
     return page.evaluate("document.documentElement.scrollWidth <= innerWidth")
+
+
+def _js_fmt(x: float, digits: int) -> str:
+    """``fmt(x, digits)`` of static/format.js."""
+    if x == 0:
+        return "0"
+    if abs(x) >= 1e6 or abs(x) < 1e-4:
+        mantissa, exponent = f"{x:.{digits - 1}e}".split("e")
+        mantissa = re.sub(r"\.?0+$", "", mantissa) if "." in mantissa else mantissa
+        e = int(exponent)
+        return f"{mantissa}e{'+' if e >= 0 else '-'}{abs(e)}"
+    y = float(f"{x:.{digits}g}")
+    return str(int(y)) if y.is_integer() else repr(y)
+
+
+def lesson_text(text: str, system: str = "eng") -> str:
+    """What the page shows for a lesson's ``text`` (static/lesson_text.js): one line, each
+    ``{{value unit}}`` in the units of ``system`` ("eng" or "si")."""
+    from cmp_explorer.lessons import QUANTITY_TAG
+
+    from cmpmodel import PARAMETERS, units
+
+    specs = list(PARAMETERS)
+    labels = {"1": "", "um": "µm"}
+
+    def one(m: re.Match) -> str:
+        value, unit, path = float(m[1]), m[2], m[3]
+        quantity = units.quantity_of(unit)
+        si = next(u for u, (q, f) in units.UNITS.items() if q == quantity and f == 1.0)
+        if system == "si":
+            target = si
+        elif path:
+            target = next(s.display_unit for s in specs if s.path == path)
+        elif any(s.display_unit == unit for s in specs):
+            target = unit
+        else:
+            target = next((s.display_unit for s in specs if s.unit == si), unit)
+        x = units.convert(value, unit, target)
+        whole = math.floor(math.log10(abs(x))) + 1 if abs(x) >= 1 else 0
+        return f"{_js_fmt(x, min(max(4, whole), 6))} {labels.get(target, target)}".strip()
+
+    return QUANTITY_TAG.sub(one, re.sub(r"\s*\n\s*", " ", text))
