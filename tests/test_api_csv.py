@@ -23,7 +23,8 @@ EXPORTS = [
     ("/api/friction?format=csv", {"curve": {"points": 9}}),
     ("/api/kinematics?format=csv", {"field": {"grid": 9}}),
     ("/api/conditioning?format=csv", {"window": {"points": 20, "coverage": False, "exact": False}}),
-    ("/api/conditioning?format=csv&part=coverage", {"window": {"points": 2, "coverage": True, "exact": False}}),
+    ("/api/conditioning?format=csv&part=coverage",
+     {"window": {"points": 2, "coverage": True, "exact": False}}),
     ("/api/pattern?format=csv", {"pattern": {"enabled": True}, "window": {"points": 12}}),
 ]
 

@@ -35,6 +35,15 @@ def boxes_overlap(a, b) -> bool:
         a["y"] < b["y"] + b["height"] - 1 and b["y"] < a["y"] + a["height"] - 1
 
 
+#: The title of the velocity field's colorbar (the unit of |v_r| on screen).
+COLORBAR = "document.getElementById('plot-velocity-field')._fullData[0].colorbar.title.text"
+
+
+def significant(text: str) -> int:
+    """Significant digits of a number as written ("0.000120" -> 2, "1.5e-07" -> 2)."""
+    return len(text.lstrip("-").split("e")[0].replace(".", "").strip("0")) or 1
+
+
 def answer_shown(explorer) -> None:
     explorer.wait_until("() => document.getElementById('lesson-numbers').dataset.after !== undefined"
                         " && document.querySelector('#lesson-numbers .lesson-values')")
@@ -119,7 +128,8 @@ def test_presenter_button_in_the_explorer_shows_the_plots_on_screen_and_lets_the
         if pid != "torque-time":
             page.uncheck(f"#present-plot-{pid}")
     page.check("#present-plot-stribeck")
-    explorer.wait_until("() => new URLSearchParams(location.search).get('present') === 'torque-time,stribeck'")
+    explorer.wait_until("() => new URLSearchParams(location.search).get('present')"
+                        " === 'torque-time,stribeck'")
     explorer.settle()
     page.click("#presenter-plots summary")  # closed again
     page.wait_for_timeout(300)
@@ -146,7 +156,6 @@ def test_print_summary_lists_each_question_the_pick_the_models_numbers_and_the_s
         explorer, page, artifacts_dir):
     lesson_id = "spindle-vs-roller"
     spec = LESSONS[lesson_id]
-    page.evaluate("sessionStorage.clear()")
     explorer.open(f"lesson={lesson_id}")
     explorer.settle()
     right = spec["prediction"][0]["answer"]
@@ -184,11 +193,12 @@ def test_print_summary_lists_each_question_the_pick_the_models_numbers_and_the_s
 
     # printed: the summary alone, no sidebar, no controls, no buttons
     page.emulate_media(media="print")
-    shown = page.evaluate("""() => Object.fromEntries(['.topbar', '#controls', 'main', '#lesson-panel',
-        '.report-actions', '#lesson-report'].map(s => [s, getComputedStyle(document.querySelector(s)).display]))""")
-    assert shown["#lesson-report"] == "block"
+    rendered = page.evaluate("""() => Object.fromEntries(['.topbar', '#controls', 'main', '#lesson-panel',
+        '.report-actions', '#lesson-report', '.report-step'].map(s => [s,
+        document.querySelector(s).getClientRects().length > 0]))""")
+    assert rendered["#lesson-report"] and rendered[".report-step"], rendered
     for sel in ('.topbar', '#controls', 'main', '#lesson-panel', '.report-actions'):
-        assert shown[sel] == "none", (sel, shown)
+        assert not rendered[sel], (sel, rendered)
     assert page.evaluate("getComputedStyle(document.getElementById('lesson-report')).position") == "static"
     page.screenshot(path=str(artifacts_dir / "summary-print.png"), full_page=True)
     pdf = page.pdf(format="A4")
@@ -198,7 +208,8 @@ def test_print_summary_lists_each_question_the_pick_the_models_numbers_and_the_s
     page.reload()
     explorer.wait_updated(0)
     page.click("#lesson-print")
-    explorer.wait_until("() => document.querySelectorAll('#lesson-report .report-step[data-result=wrong]').length")
+    explorer.wait_until("() => document.querySelectorAll("
+                        "'#lesson-report .report-step[data-result=wrong]').length")
     page.keyboard.press("Escape")
     assert page.locator("#lesson-report").is_hidden()
     page.problems.assert_none()
@@ -267,24 +278,24 @@ def test_lesson_quantities_and_numbers_follow_the_units_on_screen(explorer, page
     choices = page.locator("#lesson-choices button").all_inner_texts()
     assert choices == [lesson_text(c) for c in pr["choices"]]
     assert "138.2 ft/min" in choices[1] and "m/s" not in " ".join(choices)
-    colorbar = page.evaluate("document.getElementById('plot-velocity-field')._fullData[0].colorbar.title.text")
-    assert "ft/min" in colorbar
+    assert "ft/min" in page.evaluate(COLORBAR)
     page.click(f"#lesson-choices button[data-choice='{pr['answer']}']")
     page.click("#lesson-show")
     answer_shown(explorer)
     model = evaluate(spec, 0)
     values = page.inner_text("#lesson-numbers .lesson-values")
-    assert values == f"{model['after'] / FT_MIN:.4g} ft/min", values  # 138.2 ft/min, what the plot's colours say
+    assert values == f"{model['after'] / FT_MIN:.4g} ft/min", values  # 138.2 ft/min, as the plot's colours
     assert "138.2 ft/min" in page.inner_text("#lesson-explanation")
     assert "(0.7018 m/s)" in page.inner_text("#lesson-numbers")
     # the units switch: every quantity in SI
     page.click("#units-si")
-    explorer.wait_until("() => document.querySelector('#lesson-numbers .lesson-values')?.textContent.endsWith('m/s')")
+    explorer.wait_until("() => document.querySelector('#lesson-numbers .lesson-values')"
+                        "?.textContent.endsWith('m/s')")
     assert page.inner_text("#lesson-question") == lesson_text(pr["question"], "si")
     assert "1.016 m/s" in page.inner_text("#lesson-question")
     assert "0.702 m/s" in page.inner_text("#lesson-explanation")
     assert page.inner_text("#lesson-numbers .lesson-values") == f"{model['after']:.4g} m/s"
-    assert "m/s" in page.evaluate("document.getElementById('plot-velocity-field')._fullData[0].colorbar.title.text")
+    assert "m/s" in page.evaluate(COLORBAR)
     page.problems.assert_none()
 
 
@@ -314,13 +325,15 @@ def test_csv_export_is_rounded_and_in_the_units_of_the_plot(explorer, page):
     assert rows[0] == ["x [mm]", "y [mm]", "vx [ft/min]", "vy [ft/min]", "speed [ft/min]"]
     center = next(r for r in rows[1:] if float(r[0]) == 0 and float(r[1]) == 0)
     assert center[4] == "200.0"  # the wafer center slides at the pad speed
-    assert all(len(x.lstrip("-").split("e")[0].replace(".", "").strip("0")) <= 10 for r in rows[1:] for x in r)
+    assert all(significant(x) <= 10 for r in rows[1:] for x in r)
     page.click("#units-si")
     with page.expect_download() as info:
         page.click("#card-stribeck [data-export=csv]")
     rows = list(csv.reader(io.StringIO(open(info.value.path(), encoding="utf-8").read())))
     assert rows[0] == ["speed [m/s]", "g [1]", "h [1]", "linear [1]"]
-    assert "0000000" not in "".join(",".join(r) for r in rows[1:])
+    assert len(rows) > 100
+    assert all(significant(x) <= 10 for r in rows[1:] for x in r)
+    assert all(float(x) > 0 for r in rows[1:] for x in r)
     page.problems.assert_none()
 
 
@@ -331,19 +344,17 @@ def test_the_address_holds_only_values_shown_and_never_an_invalid_one(explorer, 
     def url_values() -> dict:
         return {k: v for k, v in query(page).items() if "." in k and k.split(".")[0] != "sim"}
 
-    def digits(text: str) -> int:
-        return len(text.lstrip("-").split("e")[0].replace(".", "").strip("0"))
-
     # slider steps in the engineering units and in SI: the address holds the value on screen
     for system in ("eng", "si"):
         page.click(f"#units-{system}")
-        for path in ("process.pressure", "process.pad_speed", "process.carrier_speed", "wafer.radius"):
+        for path in ("process.pressure", "process.pad_speed", "process.carrier_speed",
+                     "conditioner.sweep_period"):
             page.locator(f"#slider-{path.replace('.', '-')}").focus()
             for _ in range(3):
                 page.keyboard.press("ArrowRight")
             explorer.settle()
             text = url_values()[path]
-            assert digits(text) <= 12, (path, text)
+            assert significant(text) <= 12, (path, text)
             shown = float(page.input_value(f"#ctl-{path.replace('.', '-')}"))
             spec = page.evaluate("p => window.cmpExplorer.state.unitOf(p)", path)
             assert units.from_si(float(text), spec) == pytest.approx(shown, rel=1e-9), (path, text, shown)
@@ -354,19 +365,23 @@ def test_the_address_holds_only_values_shown_and_never_an_invalid_one(explorer, 
     assert url_values()["process.pressure"] == "20000.3"
     # invalid entries never reach the address: out of range, not a number, in SI and engineering units
     good = dict(url_values())
-    for system, path, bad in (("si", "process.pad_speed", "-3"), ("si", "wafer.radius", "abc"),
-                              ("eng", "process.carrier_speed", "1e9"), ("eng", "conditioner.sweep_period", "-1")):
+    for system, path, bad in (("si", "process.pad_speed", "-3"), ("si", "wafer.radius", "1e999"),
+                              ("eng", "process.carrier_speed", "1e9"),
+                              ("eng", "conditioner.sweep_period", "-1")):
         page.click(f"#units-{system}")
         ctl = f"#ctl-{path.replace('.', '-')}"
         if page.locator(ctl).is_hidden():
-            page.evaluate("p => document.querySelector(`[data-path='${p}']`).closest('details').open = true", path)
+            page.evaluate("p => document.querySelector(`[data-path='${p}']`).closest('details')"
+                          ".open = true", path)
         page.fill(ctl, bad)
         page.press(ctl, "Enter")
-        explorer.wait_until("p => document.getElementById('err-' + p.replace('.', '-')).textContent !== ''", path)
+        explorer.wait_until("p => document.getElementById('err-' + p.replace('.', '-'))"
+                            ".textContent !== ''", path)
         page.wait_for_timeout(200)
         assert url_values().get(path) == good.get(path), (path, bad, url_values())
         assert bad not in page.url
         page.fill(ctl, page.evaluate("p => { const s = window.cmpExplorer.state; const u = s.unitOf(p);"
-                                     " return String(s.get(p) / window.cmpExplorer.app.units.factor(u)); }", path))
+                                     " return String(s.get(p) / window.cmpExplorer.app.units.factor(u)); }",
+                                     path))
         page.press(ctl, "Enter")
         explorer.settle()

@@ -12,7 +12,7 @@ from urllib.parse import parse_qs, urlparse
 
 import pytest
 from cmp_explorer.lessons import evaluate, load_lessons
-from conftest import ExplorerPage
+from conftest import ExplorerPage, lesson_text
 
 from cmpmodel import PARAMETERS, Params, steady_torques, units
 
@@ -92,10 +92,11 @@ def test_every_lesson_opens_from_its_url_and_sets_what_it_says(explorer: Explore
     panel = page.locator("#lesson-panel")
     assert panel.is_visible()
     assert page.inner_text("#lesson-title") == spec["title"]
-    assert page.inner_text("#lesson-look").split() == spec["look"].split()
-    first = spec["prediction"][0]
-    assert page.inner_text("#lesson-question") == first["question"]
-    assert page.locator("#lesson-choices button").all_inner_texts() == first["choices"]
+    assert page.inner_text("#lesson-look").split() == lesson_text(spec["look"]).split()
+    first = spec["prediction"][0]  # quantities in the units on screen (lesson_text)
+    assert page.inner_text("#lesson-question") == lesson_text(first["question"])
+    choices = page.locator("#lesson-choices button").all_inner_texts()
+    assert choices == [lesson_text(c) for c in first["choices"]]
     assert page.is_disabled("#lesson-show")  # predict first
     assert page.evaluate("document.getElementById('controls').inert")  # the sliders wait
     page.screenshot(path=str(artifacts_dir / f"lesson-{lesson_id}-1366x768.png"))
@@ -136,7 +137,7 @@ def test_predict_then_show_me_applies_the_change_and_shows_the_models_numbers(ex
     text = page.inner_text("#lesson-numbers")
     assert "→" in text and "N·m" in text
     assert page.locator("#lesson-verdict").get_attribute("class").split()[-1] == "right"
-    assert page.inner_text("#lesson-explanation").split() == pr["explanation"].split()
+    assert page.inner_text("#lesson-explanation").split() == lesson_text(pr["explanation"]).split()
     assert page.inner_text("#lesson-equation") == pr["equation"]
     assert not page.evaluate("document.getElementById('controls').inert")  # now explore
     q = query(page)
@@ -165,7 +166,7 @@ def test_predict_then_show_me_applies_the_change_and_shows_the_models_numbers(ex
     explorer.wait_updated(0)
     explorer.settle()
     explorer.wait_until("() => document.getElementById('lesson-numbers').dataset.after !== undefined")
-    assert page.inner_text("#lesson-question") == pr["question"]
+    assert page.inner_text("#lesson-question") == lesson_text(pr["question"])
     assert shown_numbers(page) == pytest.approx((model["before"], model["after"]), rel=1e-12)
     assert_params(explorer.state(), base.updated(pr["try"]).to_dict())
     page.problems.assert_none()
