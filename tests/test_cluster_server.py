@@ -4,15 +4,13 @@ cluster's workers; a scheduler that cannot be reached at start is a clear messag
 from __future__ import annotations
 
 import json
-import re
 import socket
 import subprocess
-import time
 import urllib.request
 
 import pytest
 
-from tests.conftest import EXPLORER, ROOT, api_client
+from tests.conftest import EXPLORER, ROOT, api_client, started_at, stop, wait_health
 
 distributed = pytest.importorskip("distributed")
 
@@ -54,15 +52,8 @@ def test_a_server_on_a_cluster_answers_identically_and_the_cluster_computes(clus
                              "--dask-scheduler", c.scheduler_address], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        m = re.search(r"http://127\.0\.0\.1:(\d+)/", proc.stdout.readline())
-        assert m, proc.stderr.read()
-        base = f"http://127.0.0.1:{m.group(1)}"
-        for _ in range(300):
-            try:
-                urllib.request.urlopen(base + "/api/health", timeout=5).close()
-                break
-            except OSError:
-                time.sleep(0.1)
+        base = f"http://127.0.0.1:{started_at(proc).group(1)}"
+        wait_health(base, timeout=30, proc=proc)
         before = client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.transition_counter)
         remote = post(base, "/api/sweep", SWEEP)
         after = client.run_on_scheduler(lambda dask_scheduler: dask_scheduler.transition_counter)
@@ -71,8 +62,4 @@ def test_a_server_on_a_cluster_answers_identically_and_the_cluster_computes(clus
             here = local.post("/api/sweep", json=SWEEP).json()
         assert remote["columns"] == here["columns"] and remote["shape"] == here["shape"] == [3, 2]
     finally:
-        proc.terminate()
-        try:
-            proc.wait(60)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        stop(proc)

@@ -10,16 +10,14 @@ must report the warm-up's progress meanwhile.
 from __future__ import annotations
 
 import json
-import re
 import subprocess
-import time
 import urllib.request
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
 
-from tests.conftest import EXPLORER
+from tests.conftest import EXPLORER, started_at, stop, wait_health
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -50,20 +48,11 @@ def cold_server(tmp_path):
     proc = subprocess.Popen([*EXPLORER, "--port", "0", "--no-browser"], cwd=tmp_path,
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        line = proc.stdout.readline()
-        m = re.search(r"http://127\.0\.0\.1:(\d+)/", line)
-        assert m, line + proc.stdout.read()
-        base = f"http://127.0.0.1:{m.group(1)}"
-        for _ in range(300):
-            try:
-                with urllib.request.urlopen(f"{base}/api/health", timeout=2):
-                    break
-            except OSError:
-                time.sleep(0.05)
+        base = f"http://127.0.0.1:{started_at(proc).group(1)}"
+        wait_health(base, timeout=30, proc=proc)
         yield base
     finally:
-        proc.terminate()
-        proc.wait(30)
+        stop(proc, timeout=30)
 
 
 def test_every_request_of_a_page_opened_at_the_first_start_answers_200(cold_server):

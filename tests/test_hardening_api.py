@@ -126,24 +126,19 @@ def test_a_second_viewer_of_a_tab_closes_the_first_with_a_reason(client):
     from websockets.exceptions import ConnectionClosed
     from websockets.sync.client import connect
 
-    from tests.conftest import EXPLORER, ROOT
+    from tests.conftest import EXPLORER, ROOT, started_at, stop, wait_health
 
     proc = subprocess.Popen([*EXPLORER, "--port", "0", "--no-browser", "--no-warmup"], cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
-        port = re.search(r"http://127\.0\.0\.1:(\d+)/", proc.stdout.readline()).group(1)
+        port = started_at(proc).group(1)
         base, tab = f"http://127.0.0.1:{port}", "tab-twice"
+        wait_health(base, timeout=60, proc=proc)
 
         def status() -> dict:
             with urllib.request.urlopen(f"{base}/api/scene/{tab}", timeout=10) as r:
                 return json.load(r)
 
-        for _ in range(600):
-            try:
-                status()
-                break
-            except OSError:
-                time.sleep(0.1)
         url = f"ws://127.0.0.1:{port}/scene/viewer/{tab}"
         deadline = time.monotonic() + 120
         with connect(url, subprotocols=[PROTOCOL], open_timeout=60) as first:
@@ -165,11 +160,7 @@ def test_a_second_viewer_of_a_tab_closes_the_first_with_a_reason(client):
                 assert status()["connected"]
                 assert len(second.recv(timeout=60)) > 0  # the newer viewer is served
     finally:
-        proc.terminate()
-        try:
-            proc.wait(30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        stop(proc, timeout=30)
     assert b"replaced=e.code===%d" % REPLACED_CODE in client.get(f"/scene/viewer/{tab}",
                                                                 headers={"Accept-Encoding": ""}).content
 

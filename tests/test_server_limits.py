@@ -20,7 +20,7 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
-from tests.conftest import EXPLORER
+from tests.conftest import EXPLORER, wait_health
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -40,14 +40,11 @@ class Served:
         assert m, line + self.stderr()
         self.port = int(m.group(1))
         self.base = f"http://127.0.0.1:{self.port}"
-        for _ in range(400):
-            try:
-                with urllib.request.urlopen(f"{self.base}/api/health", timeout=2):
-                    return
-            except OSError:
-                time.sleep(0.05)
-        self.close()
-        raise RuntimeError("server did not come up: " + self.stderr())
+        try:
+            wait_health(self.base, timeout=20, proc=self.proc)
+        except AssertionError:
+            self.close()
+            raise AssertionError("server did not come up: " + self.stderr()) from None
 
     def stderr(self) -> str:
         self.err_file.seek(0)

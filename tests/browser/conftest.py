@@ -8,13 +8,11 @@ closed afterwards.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
 import subprocess
 import time
-import urllib.request
 from pathlib import Path
 
 import pytest
@@ -22,7 +20,7 @@ import pytest
 pytest.importorskip("playwright.sync_api")
 from playwright.sync_api import sync_playwright  # noqa: E402
 
-from tests.conftest import EXPLORER
+from tests.conftest import EXPLORER, started_at, stop, wait_health
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = os.environ.get("CMP_CHROMIUM", "/usr/bin/chromium")
@@ -60,31 +58,12 @@ def server_url():
     cmd = [*EXPLORER, "--host", "127.0.0.1", "--port", "0", "--no-browser"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        line = proc.stdout.readline()
-        m = re.search(r"http://127\.0\.0\.1:(\d+)/", line)
-        if not m:
-            proc.kill()
-            raise RuntimeError(f"the explorer did not start: {line!r} {proc.stdout.read()}")
-        url = f"http://127.0.0.1:{m.group(1)}"
+        url = f"http://127.0.0.1:{started_at(proc).group(1)}"
         _check_test_database(proc)
-        deadline = time.monotonic() + 900  # a cold numba cache compiles every kernel first
-        while True:  # until listening and the kernels are compiled
-            try:
-                with urllib.request.urlopen(f"{url}/api/health", timeout=2) as r:
-                    if json.load(r)["warm"]:
-                        break
-            except OSError:
-                pass
-            if time.monotonic() > deadline or proc.poll() is not None:
-                raise RuntimeError("the explorer server did not become ready")
-            time.sleep(0.2)
+        wait_health(url, warm=True, proc=proc)  # listening, and the kernels compiled
         yield url
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        stop(proc, timeout=10)
 
 
 @pytest.fixture(scope="session")

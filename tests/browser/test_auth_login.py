@@ -4,7 +4,6 @@ to it on another site; the page, its API calls, the 3D view and its websocket th
 from __future__ import annotations
 
 import json
-import re
 import subprocess
 import time
 import urllib.request
@@ -13,7 +12,7 @@ import pytest
 from cmp_explorer.auth import cookie_name
 from conftest import ROOT, ExplorerPage, PageProblems
 
-from tests.conftest import EXPLORER
+from tests.conftest import EXPLORER, started_at, stop, wait_health
 
 
 @pytest.fixture(scope="module")
@@ -22,27 +21,12 @@ def team_server():
     cmd = [*EXPLORER, "--host", "0.0.0.0", "--port", "0", "--no-browser"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
-        line = proc.stdout.readline()
-        m = re.search(r"http://127\.0\.0\.1:(\d+)/\?token=([A-Za-z0-9_-]+)", line)
-        assert m, line
+        m = started_at(proc, r"http://127\.0\.0\.1:(\d+)/\?token=([A-Za-z0-9_-]+)")
         base, token = f"http://127.0.0.1:{m.group(1)}", m.group(2)
-        deadline = time.monotonic() + 900  # a cold numba cache compiles every kernel first
-        while True:  # health is open without the token
-            try:
-                with urllib.request.urlopen(f"{base}/api/health", timeout=2) as r:
-                    if json.load(r)["warm"]:
-                        break
-            except OSError:
-                pass
-            assert time.monotonic() < deadline and proc.poll() is None, "the team server did not start"
-            time.sleep(0.2)
+        wait_health(base, warm=True, proc=proc)  # health is open without the token
         yield base, token, int(m.group(1))
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        stop(proc, timeout=10)
 
 
 def scene_connected(base: str, token: str, tab: str) -> bool:

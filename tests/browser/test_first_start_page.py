@@ -6,13 +6,11 @@ from __future__ import annotations
 import os
 import re
 import subprocess
-import time
-import urllib.request
 
 import pytest
 from conftest import ExplorerPage
 
-from tests.conftest import EXPLORER
+from tests.conftest import EXPLORER, started_at, stop, wait_health
 
 pytestmark = pytest.mark.browser
 
@@ -23,22 +21,11 @@ def cold_url(tmp_path):
     proc = subprocess.Popen([*EXPLORER, "--port", "0", "--no-browser"], cwd=tmp_path, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        m = re.search(r"http://127\.0\.0\.1:(\d+)/", proc.stdout.readline())
-        assert m
-        url = f"http://127.0.0.1:{m.group(1)}"
-        for _ in range(600):  # until it listens (the kernels are still compiling)
-            try:
-                urllib.request.urlopen(f"{url}/api/health", timeout=5).close()
-                break
-            except OSError:
-                time.sleep(0.1)
+        url = f"http://127.0.0.1:{started_at(proc).group(1)}"
+        wait_health(url, timeout=60, proc=proc)  # until it listens (the kernels are still compiling)
         yield url
     finally:
-        proc.terminate()
-        try:
-            proc.wait(60)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        stop(proc)
 
 
 def test_the_page_says_it_is_preparing_the_model_then_draws(page, cold_url):
