@@ -1,7 +1,9 @@
 // The plot cards: one per entry of PLOTS, with its title, exports, options and explanation; which
 // of them are on screen; drawing a card from the answers of its sources.
 
+import { decimateTraces } from "./decimate.js";
 import { exportCsv, exportJson, exportPng, exportSvg, settingsText } from "./exports.js";
+import { moveTraces, structureKey } from "./redraw.js";
 import { accepts, field } from "./schema.js";
 import { sourceKey } from "./sources.js";
 
@@ -24,7 +26,9 @@ function plotConfig(def) {
 
 // A horizontal legend above the plot gets the rows it needs at this width, under the mode bar's strip:
 // the top margin is set from the legend entries (plotly does not grow a fixed margin for a legend).
-export function fitTopLegend(traces, layout, width, fontSize) {
+// `measured`: the top margin [px] the drawn legend needed the last time at this width with these
+// entries, used when it is larger than the estimate.
+export function fitTopLegend(traces, layout, width, fontSize, measured = 0) {
   const legend = layout.legend;
   if (!legend || legend.orientation !== "h" || (legend.y ?? 1) < 1) return layout;
   const size = legend.font?.size ?? fontSize;
@@ -37,7 +41,7 @@ export function fitTopLegend(traces, layout, width, fontSize) {
     if (used > 0 && used + w > avail) { rows += 1; used = 0; }
     used += w;
   }
-  margin.t = Math.max(margin.t ?? 0, MODEBAR_PX + Math.ceil(rows * (size * 1.35 + 4)) + 4);
+  margin.t = Math.max(margin.t ?? 0, MODEBAR_PX + Math.ceil(rows * (size * 1.35 + 4)) + 4, measured);
   return { ...layout, margin, legend: { ...legend, y: 1.0, yanchor: "bottom" } };
 }
 
@@ -67,6 +71,11 @@ export class PlotCards {
     this.front = front;
     this.drawn = new Map(); // plot id -> key of what it shows
     this.heavy = new Map(); // plot id -> what its full drawing depended on (see PLOTS[].heavy)
+    this.shown = new Map(); // plot id -> {traces, key}: what plotly was handed (see redraw.js)
+    this.legendTop = new Map(); // plot id -> {entries, t}: the top margin [px] its legend needed
+    // false: every drawing is a full Plotly.react (no moving of traces, no decimation); the page's
+    // `?draw=full` measures against it
+    this.fastDraw = true;
     this.visible = new Map(plots.map((p) => [p.id, true]));
     this.hidden = new Set(); // plots left out (neither fetched nor drawn)
     this.optionInputs = new Map(); // time-series option -> its input
@@ -236,18 +245,23 @@ export class PlotCards {
     });
   }
 
-  draw(def, force = false) {
-    const cache = this.cache, state = this.state;
+  // Draw a plot from the answers held for `view` (a state, or the frozen state an update cycle
+  // fetched for; default the store). Skipped while a source's answer is for another setting
+  // (unless `force`) or when the plot already shows these answers. Returns null, or the promise of
+  // a plot whose traces are being moved (plotly draws them in a moment).
+  draw(def, force = false, view = this.state) {
+    const cache = this.cache, state = view;
     if (!def.sources.every((s) => cache.has(s))) return;
     // during an update, wait until every source of the plot has answered: one draw per plot
     if (!force && !def.sources.every((s) => cache.isCurrent(s, state))) return;
     const over = this.overlay ? this.overlay.key(def) : "";
-    const key = def.sources.map((s) => cache.key(s)).join("|") + `|${state.units}|${sourceKey("torques", state)}|${over}`;
+    const key = def.sources.map((s) => cache.key(s)).join("|") + `|${this.state.units}|${sourceKey("torques", state)}|${over}`;
     if (!force && this.drawn.get(def.id) === key) return;
     const gd = el(`plot-${def.id}`);
     const data = Object.fromEntries(def.sources.map((s) => [s, cache.data(s)]));
     const errBox = el(`card-${def.id}`).querySelector(".plot-error");
-    const ctx = { ...this.context(), width: gd.clientWidth };
+    const ctx = { ...this.context(), state, width: gd.clientWidth };
+    let pending = null;
     try {
       // cheap path: when what is expensive to draw (e.g. the E maps) is unchanged, move only the markers
       const heavy = def.heavy ? [...def.heavy(data, ctx), over] : null;
@@ -255,18 +269,7 @@ export class PlotCards {
       if (!force && heavy && before && gd._fullData && heavy.every((x, i) => x === before[i])) {
         def.fast(gd, data, ctx);
       } else {
-        const { traces, layout } = def.render(data, ctx);
-        const extra = this.overlay ? this.overlay.traces(def, ctx) : [];
-        const all = extra.length ? [...traces, ...extra] : traces;
-        const fitted = fitTopLegend(all, layout, ctx.width, ctx.fontSize);
-        Plotly.react(gd, all, fitted, plotConfig(def));
-        // where the estimate of the legend's rows fell short, the measured legend sets the margin
-        const legendPx = gd._fullLayout?.legend?._height;
-        if (fitted !== layout && legendPx && legendPx + MODEBAR_PX + 4 > fitted.margin.t) {
-          Plotly.relayout(gd, { "margin.t": Math.ceil(legendPx + MODEBAR_PX + 4) });
-        }
-        untabModebar(gd);
-        if (def.after) def.after(gd, data, ctx);
+        pending = this.#plot(def, gd, data, ctx, force);
         this.heavy.set(def.id, heavy);
       }
       if (def.explainByTool) {
@@ -281,16 +284,53 @@ export class PlotCards {
       errBox.textContent = `Could not draw this plot: ${err.message}`;
       console.warn(err);
     }
+    return pending;
+  }
+
+  // The figure of a plot handed to plotly: its lines cut to the plot's pixel columns, moved in
+  // place when only their values changed (redraw.js), else drawn anew with Plotly.react.
+  #plot(def, gd, data, ctx, force) {
+    const { traces, layout } = def.render(data, ctx);
+    const extra = this.overlay ? this.overlay.traces(def, ctx) : [];
+    let all = extra.length ? [...traces, ...extra] : traces;
+    const names = all.filter((t) => t.showlegend !== false && t.name).map((t) => t.name).join("\n");
+    const entries = `${ctx.width}|${ctx.fontSize}|${names}`;
+    const measured = this.fastDraw && this.legendTop.get(def.id)?.entries === entries ? this.legendTop.get(def.id).t : 0;
+    const fitted = fitTopLegend(all, layout, ctx.width, ctx.fontSize, measured);
+    if (this.fastDraw) {
+      const m = fitted.margin || {};
+      all = decimateTraces(all, Math.max(1, ctx.width - (m.l ?? 80) - (m.r ?? 80)));
+    }
+    const moved = this.fastDraw && !force ? moveTraces(gd, this.shown.get(def.id), all, fitted) : false;
+    if (moved) {
+      this.shown.set(def.id, { traces: all, key: structureKey(all, fitted) });
+      return moved.then(() => { if (def.after) def.after(gd, data, ctx); });
+    }
+    gd._ownRanges = {};
+    const pristine = JSON.parse(JSON.stringify(fitted)); // plotly writes its ranges into the layout
+    Plotly.react(gd, all, fitted, plotConfig(def));
+    // where the estimate of the legend's rows fell short, the measured legend sets the margin
+    const legendPx = gd._fullLayout?.legend?._height;
+    if (fitted !== layout && legendPx && legendPx + MODEBAR_PX + 4 > fitted.margin.t) {
+      const t = Math.ceil(legendPx + MODEBAR_PX + 4);
+      Plotly.relayout(gd, { "margin.t": t });
+      this.legendTop.set(def.id, { entries, t });
+      pristine.margin.t = t;
+    }
+    untabModebar(gd);
+    if (def.after) def.after(gd, data, ctx);
+    this.shown.set(def.id, { traces: all, key: structureKey(all, pristine) });
+    return null;
   }
 
   drawAll() { for (const def of this.plots) this.draw(def, true); }
 
-  // Dim the cards whose answers are for an older setting (all of them while `invalid`: an entry the
-  // plots cannot show).
-  markStale(invalid = false) {
+  // Dim the cards whose answers are for an older setting than `view`'s (all of them while `invalid`:
+  // an entry the plots cannot show).
+  markStale(invalid = false, view = this.state) {
     for (const def of this.plots) {
       el(`card-${def.id}`).classList.toggle("stale",
-        invalid || !def.sources.every((s) => this.cache.isCurrent(s, this.state)));
+        invalid || !def.sources.every((s) => this.cache.isCurrent(s, view)));
     }
   }
 }

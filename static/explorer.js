@@ -16,8 +16,20 @@ import { ALWAYS, sourcesOf } from "./sources.js";
 import { State } from "./state.js";
 import { UnitTable } from "./units.js";
 
-const DEBOUNCE_MS = 20; // wait this long after the last input before asking the server
+const DEBOUNCE_MS = 20; // `?draw=full`: wait this long after the last input before asking the server
 const BUSY_MS = 200; // show the busy indicator when an update takes longer than this
+// A change while an update cycle is running waits for it (its answers are drawn, then the newest
+// setting is fetched: a drag shows a state every cycle); a cycle running longer than this is
+// given up for the newer setting instead (its requests are cancelled).
+const SUPERSEDE_MS = 1000;
+const FRAME_FALLBACK_MS = 50; // an update waits for the next animation frame, at most this long
+
+// The setting an update cycle fetches and draws, frozen when it starts: what the render functions
+// and the source cache read from a state ({params, sim, get(path)}).
+function frozenView(state) {
+  const { params, sim } = state.snapshot();
+  return { params, sim, get: (path) => { const [g, k] = path.split("."); return params[g][k]; } };
+}
 
 const el = (id) => document.getElementById(id);
 
@@ -40,6 +52,12 @@ export class Explorer {
     this.layout = null; // showOnly() called before start()
     this.cycle = 0;
     this.timer = null;
+    this.frame = 0;
+    this.running = null; // {cycle, t0} of the update cycle in flight
+    this.pending = false; // a change arrived while it ran
+    this.supersede = null; // gives it up SUPERSEDE_MS after its start when a change is pending
+    // `?draw=full`: the old drawing path (debounced updates, every plot drawn with Plotly.react)
+    this.fullDraw = new URLSearchParams(window.location.search).get("draw") === "full";
     this.last = null; // record of the last finished update cycle
     this.controls = new Controls({
       registry, state: this.state, units: this.units, frontEl: el("front-controls"), groupsEl: el("param-groups"),
@@ -53,6 +71,7 @@ export class Explorer {
       context: () => this.#context(), onError: (err) => this.#showFailures([err]),
       units: this.units, front: registry.front || [],
     });
+    this.cards.fastDraw = !this.fullDraw;
   }
 
   // Build the page and run the first update; resolves when it has finished.
@@ -123,9 +142,28 @@ export class Explorer {
     this.#schedule();
   }
 
+  // Run an update for the newest setting: in the next animation frame (inputs of one frame
+  // coalesce), or after the cycle in flight when one is running.
   #schedule(ms = DEBOUNCE_MS) {
-    clearTimeout(this.timer);
-    this.timer = setTimeout(() => this.update(), ms);
+    if (this.fullDraw) {
+      clearTimeout(this.timer);
+      this.timer = setTimeout(() => this.update(), ms);
+      return;
+    }
+    if (this.frame) return;
+    const run = () => {
+      cancelAnimationFrame(this.frame);
+      clearTimeout(this.timer);
+      this.frame = 0;
+      const r = this.running;
+      const age = r ? performance.now() - r.t0 : Infinity;
+      if (age >= SUPERSEDE_MS) { this.update(); return; }
+      this.pending = true;
+      clearTimeout(this.supersede);
+      this.supersede = setTimeout(() => { if (this.pending && this.running === r) this.update(); }, SUPERSEDE_MS - age);
+    };
+    this.frame = requestAnimationFrame(run);
+    this.timer = setTimeout(run, FRAME_FALLBACK_MS); // no frames in a hidden tab
   }
 
   #buildUnitsSwitch() {
@@ -139,19 +177,22 @@ export class Explorer {
     });
   }
 
-  #headline() {
+  #headline(view = this.state) {
     const t = this.cache.data(ALWAYS);
     if (t) renderHeadline(t);
-    const sim = this.cache.isCurrent("simulate", this.state) ? this.cache.data("simulate") : null;
-    renderStartTorques(sim, Boolean(this.state.get("pattern.enabled")));
+    const sim = this.cache.isCurrent("simulate", view) ? this.cache.data("simulate") : null;
+    renderStartTorques(sim, Boolean(view.get("pattern.enabled")));
   }
 
   // ----------------------------------------------------------------- the update cycle
   async update({ all = false } = {}) {
     const cycle = ++this.cycle;
     const t0 = performance.now();
-    const state = this.state;
-    const paramsKey = state.key();
+    this.running = { cycle, t0 };
+    this.pending = false;
+    clearTimeout(this.supersede);
+    const state = this.fullDraw ? this.state : frozenView(this.state);
+    const paramsKey = this.state.key();
     const busy = setTimeout(() => { if (cycle === this.cycle) el("busy").hidden = false; }, BUSY_MS);
     const plots = this.cards.due(all);
     const failures = [];
@@ -159,16 +200,18 @@ export class Explorer {
     await Promise.all([...sourcesOf(plots).map((src) => this.cache.fetch(src, state)
       .then(() => {
         if (cycle !== this.cycle) return;
-        if (src === ALWAYS || src === "simulate") this.#headline();
-        for (const p of plots) if (p.sources.includes(src)) this.cards.draw(p);
+        if (src === ALWAYS || src === "simulate") this.#headline(state);
+        // a plot moved in place is drawn a moment later: the cycle ends when it is
+        return Promise.all(plots.filter((p) => p.sources.includes(src)).map((p) => this.cards.draw(p, false, state)));
       })
       .catch(fail)), ...this.parts.map((part) => Promise.resolve().then(() => part.update({ state, all })).catch(fail))]);
     clearTimeout(busy);
     if (cycle !== this.cycle) return; // a newer update is running
+    this.running = null;
     el("busy").hidden = true;
-    if (!failures.length && state.key() === paramsKey) this.lastGood = state.params;
+    if (!failures.length && this.state.key() === paramsKey) this.lastGood = state.params;
     this.#showFailures(failures);
-    this.#markInvalid();
+    this.#markInvalid(state);
     if (failures.length) this.syncUrl();
     this.#setDerived();
     const detail = { cycle, ms: performance.now() - t0, plots: plots.map((p) => p.id), ok: !failures.length,
@@ -176,13 +219,15 @@ export class Explorer {
     this.last = detail;
     for (const listener of this.updateListeners) listener(detail);
     document.dispatchEvent(new CustomEvent("cmp:updated", { detail }));
+    if (this.pending) this.#schedule(); // the setting moved on meanwhile
   }
 
   // While a control holds an entry the model refused, the plots, the headline numbers and the methods
   // table are dimmed and say that they show the last valid setting.
-  #markInvalid() {
+  // `view`: the setting the plots were drawn for (default the store's; a newer one is on its way).
+  #markInvalid(view = this.state) {
     const invalid = this.controls.invalid.size > 0;
-    this.cards.markStale(invalid);
+    this.cards.markStale(invalid, view);
     el("headline").classList.toggle("stale", invalid);
     const note = el("headline-note");
     if (note) {

@@ -301,9 +301,16 @@ export class SceneView {
       if (others.length !== (gd.layout.shapes || []).length) Plotly.relayout(gd, { shapes: others });
       return;
     }
-    const cursor = { type: "line", name: CURSOR_NAME, xref: "x", yref: "paper", x0: t, x1: t, y0: 0, y1: 1,
-                     line: { color: PALETTE.cursor, width: 1.5, dash: "dot" }, layer: "above" };
-    Plotly.relayout(gd, { shapes: [...others, cursor] });
+    // one shape edited in place (plotly redraws the shapes only, not the plot)
+    const shapes = gd.layout.shapes || [];
+    const at = shapes.findIndex((s) => s.name === CURSOR_NAME);
+    if (at >= 0) {
+      if (shapes[at].x0 !== t || shapes[at].x1 !== t) Plotly.relayout(gd, { [`shapes[${at}].x0`]: t, [`shapes[${at}].x1`]: t });
+    } else {
+      const cursor = { type: "line", name: CURSOR_NAME, xref: "x", yref: "paper", x0: t, x1: t, y0: 0, y1: 1,
+                       line: { color: PALETTE.cursor, width: 1.5, dash: "dot" }, layer: "above" };
+      Plotly.relayout(gd, { [`shapes[${shapes.length}]`]: cursor });
+    }
     this.cursorT = t;
   }
 

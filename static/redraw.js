@@ -1,0 +1,103 @@
+// Redrawing a plot whose traces and layout keep their structure (same traces, same styles, same x,
+// same layout) while only their y values move: a slider step on most plots. Plotly.react would
+// compute and draw the whole figure again (defaults, axes, legend, every trace); here only the
+// traces whose values changed are handed to plotly, as a transition without a full redraw, and the
+// y axes are given new ranges only when the data leave the range shown or shrink well inside it.
+
+// Per-point arrays: their values are compared one by one, not as part of the structure.
+const DATA_KEYS = new Set(["x", "y", "z", "customdata", "text", "hovertext"]);
+const MOVING = ["y", "customdata"]; // what a move may change; any other difference redraws
+const PAD = 0.08; // a range set here leaves this fraction of the data span free on each side
+const SHRINK = 0.5; // the range is set again when the data span fewer than this fraction of it
+
+const isData = (v) => Array.isArray(v) || ArrayBuffer.isView(v);
+
+// The structure of a figure: traces and layout with every per-point array replaced by its length.
+export function structureKey(traces, layout) {
+  return JSON.stringify([traces, layout], (k, v) => (DATA_KEYS.has(k) && isData(v) ? v.length : v));
+}
+
+export function sameValues(a, b) {
+  if (a === b) return true;
+  if (!isData(a) || !isData(b) || a.length !== b.length) return false;
+  for (let i = 0; i < a.length; i++) {
+    const u = a[i], v = b[i];
+    if (u !== v && !(isData(u) && sameValues(u, v)) && !(Number.isNaN(u) && Number.isNaN(v))) return false;
+  }
+  return true;
+}
+
+// The range [lo, hi] of the finite values of `arrays` (with 0 when `toZero`), or null.
+function extent(arrays, toZero) {
+  let lo = toZero ? 0 : Infinity, hi = toZero ? 0 : -Infinity;
+  for (const a of arrays) {
+    for (const v of a) {
+      if (typeof v !== "number" || !Number.isFinite(v)) continue;
+      if (v < lo) lo = v;
+      if (v > hi) hi = v;
+    }
+  }
+  return hi >= lo ? [lo, hi] : null;
+}
+
+// The layout name of a trace's y axis: "y2" -> "yaxis2".
+const yAxisName = (t) => `yaxis${(t.yaxis || "y").slice(1)}`;
+
+// New y ranges for the axes whose data left the range shown or shrank well inside it:
+// {yaxis2: {range: [lo, hi]}, ...}, or null when an axis cannot be kept by this path (not linear).
+// An axis the user zoomed (a fixed range this module did not set) is left alone.
+export function rangeUpdates(fullLayout, layout, traces, ours) {
+  const byAxis = new Map();
+  for (const t of traces) {
+    if (!isData(t.y) || t.visible === false) continue;
+    const name = yAxisName(t);
+    if (!byAxis.has(name)) byAxis.set(name, []);
+    byAxis.get(name).push(t.y);
+  }
+  const out = {};
+  for (const [name, arrays] of byAxis) {
+    const ax = fullLayout[name];
+    if (!ax || !ax.range) return null;
+    if (ax.type !== "linear") return null;
+    const set = ours[name];
+    const userFixed = layout[name]?.autorange === false
+      && !(set && set[0] === ax.range[0] && set[1] === ax.range[1]);
+    if (userFixed) continue;
+    const ext = extent(arrays, ax.rangemode === "tozero");
+    if (!ext) continue;
+    const [r0, r1] = ax.range[0] <= ax.range[1] ? ax.range : [ax.range[1], ax.range[0]];
+    const [d0, d1] = ext;
+    if (d0 >= r0 && d1 <= r1 && (d1 - d0) >= SHRINK * (r1 - r0)) continue;
+    const span = d1 - d0 || Math.abs(d1) * 0.1 || 1;
+    let lo = d0 - PAD * span, hi = d1 + PAD * span;
+    if (ax.rangemode === "tozero" && d0 >= 0) lo = 0;
+    out[name] = { range: [lo, hi] };
+  }
+  return out;
+}
+
+// Move the plot `gd`, drawn from `before` (its traces and structure key), to `traces` and `layout`
+// without redrawing it. Returns a promise that resolves once plotly has drawn the move, or false
+// (having done nothing) when the structure, an x value or a value other than y and customdata
+// changed, when an axis is not linear, or when nothing is drawn yet.
+export function moveTraces(gd, before, traces, layout) {
+  if (!before || !gd._fullLayout || !gd._fullData || typeof Plotly.animate !== "function") return false;
+  if (before.traces.length !== traces.length || before.key !== structureKey(traces, layout)) return false;
+  const changed = [];
+  for (let i = 0; i < traces.length; i++) {
+    const a = before.traces[i], b = traces[i];
+    for (const k of DATA_KEYS) {
+      if (!MOVING.includes(k) && !sameValues(a[k], b[k])) return false;
+    }
+    if (MOVING.some((k) => !sameValues(a[k], b[k]))) changed.push(i);
+  }
+  if (!changed.length) return Promise.resolve();
+  gd._ownRanges = gd._ownRanges || {};
+  const ranges = rangeUpdates(gd._fullLayout, gd.layout, traces, gd._ownRanges);
+  if (ranges === null) return false;
+  for (const [name, { range }] of Object.entries(ranges)) gd._ownRanges[name] = range;
+  const data = changed.map((i) => Object.fromEntries(MOVING.filter((k) => k in traces[i]).map((k) => [k, traces[i][k]])));
+  return Plotly.animate(gd, { data, traces: changed, layout: ranges },
+    { transition: { duration: 0 }, frame: { duration: 0, redraw: false }, mode: "immediate" })
+    .catch(() => {}); // rejected when a newer move interrupts it: that one draws
+}
