@@ -76,14 +76,18 @@ DRAG = """async (ms) => {
     }, 16);
   });
   const e = window.cmpExplorer;
-  for (let i = 0; i < 600 && !(e.last && e.last.params === e.stateKey()); i++) await new Promise((r) => setTimeout(r, 20));
+  for (let i = 0; i < 600 && !(e.last && e.last.params === e.stateKey()); i++) {
+    await new Promise((r) => setTimeout(r, 20));
+  }
   document.removeEventListener('cmp:updated', on);
   const app = e.app, gd = document.getElementById('plot-torque-time');
   const sim = app.cache.data('simulate'), trace = (gd.data || []).find((t) => t.name === 'M_s(t)');
-  const drawn = Boolean(trace && sim && app.cache.isCurrent('simulate', app.state)
-    && trace.y.length === sim.series.spindle_torque.length && trace.y.every((v, i) => v === sim.series.spindle_torque[i]));
+  const want = sim && sim.series && sim.series.spindle_torque;
+  const drawn = Boolean(trace && want && app.cache.isCurrent('simulate', app.state)
+    && trace.y.length === want.length && trace.y.every((v, i) => v === want[i]));
+  const shown = Boolean(gd && gd.closest('.card') && !gd.closest('.card').hidden);
   return { states: seen.size, perSecond: seen.size / (ms / 1000), events, slider: Number(slider.value),
-           final: e.last.params === e.stateKey(), drawn: drawn || !document.getElementById('card-torque-time') || gd.closest('[hidden]') !== null };
+           final: e.last.params === e.stateKey(), drawn: drawn || !shown };
 }"""
 
 # The time [ms since navigation] at which each plot was first drawn (data-rendered set).
@@ -92,13 +96,18 @@ FIRST_DRAWS = """
   new MutationObserver((records) => {
     for (const r of records) {
       const id = r.target.id;
-      if (id && id.startsWith('plot-') && !(id in window.__firstDraw)) window.__firstDraw[id] = performance.now();
+      if (id && id.startsWith('plot-') && !(id in window.__firstDraw)) {
+        window.__firstDraw[id] = performance.now();
+      }
     }
   }).observe(document, { subtree: true, attributes: true, attributeFilter: ['data-rendered'] });
 """
 
 ABOVE_FOLD = """() => [...document.querySelectorAll('#plots .card:not([hidden]) .plot')]
-  .filter((p) => { const r = p.getBoundingClientRect(); return r.top < innerHeight && r.bottom > 0 && r.width > 0; })
+  .filter((p) => {
+    const r = p.getBoundingClientRect();
+    return r.top < innerHeight && r.bottom > 0 && r.width > 0;
+  })
   .map((p) => p.id)"""
 
 FETCH_ONLY = """async (reqs) => {
@@ -136,7 +145,8 @@ def wait_ready(page) -> None:
 
 def settle(page) -> None:
     for _ in range(600):
-        if page.evaluate("(() => { const e = window.cmpExplorer; return Boolean(e.last && e.last.params === e.stateKey()); })()"):
+        if page.evaluate("(() => { const e = window.cmpExplorer;"
+                         " return Boolean(e.last && e.last.params === e.stateKey()); })()"):
             return
         page.wait_for_timeout(30)
 
@@ -172,7 +182,8 @@ def measure(browser, url: str, viewport: tuple[int, int], n: int, snapshots: int
         samples.append(r["ms"])
         visible = r["plots"]
     # main-thread CPU per update, in a separate traced pass (tracing slows the page down)
-    browser.start_tracing(page=page, categories=["devtools.timeline", "disabled-by-default-devtools.timeline"])
+    browser.start_tracing(page=page, categories=["devtools.timeline",
+                                                 "disabled-by-default-devtools.timeline"])
     traced = 8
     for i in range(traced):
         page.evaluate(STEP, 1 if i % 2 == 0 else -1)
@@ -225,15 +236,19 @@ def main() -> int:
                 old = measure(browser, url("draw=full"), (w, h), args.n, snaps, no_3d)
                 name = f"{w}x{h} {label}" + (" without the 3D view" if no_3d else "")
                 d, od = new["drag"], old["drag"]
-                print(f"{name}: {new['visible']} visible plots; step p50 {new['p50']:.0f} ms, p95 {new['p95']:.0f} ms "
-                      f"(baseline {old['p95']:.0f} ms, ratio {new['p95'] / old['p95']:.2f}x); CPU {new['cpu']:.0f} ms "
-                      f"per step (baseline {old['cpu']:.0f}, {new['cpu'] / old['cpu']:.2f}x); drag {d['perSecond']:.1f} "
-                      f"states/s (baseline {od['perSecond']:.1f}), last value drawn {d['final'] and d['drawn']}; "
-                      f"load {new['load']:.0f} ms (baseline {old['load']:.0f}, {new['load'] / old['load']:.2f}x); "
-                      f"fetch+parse only p95 {new['fetch95']:.0f} ms", flush=True)
+                print(f"{name}: {new['visible']} visible plots; step p50 {new['p50']:.0f} ms, "
+                      f"p95 {new['p95']:.0f} ms (baseline {old['p95']:.0f} ms, "
+                      f"ratio {new['p95'] / old['p95']:.2f}x); "
+                      f"CPU {new['cpu']:.0f} ms per step (baseline {old['cpu']:.0f}, "
+                      f"{new['cpu'] / old['cpu']:.2f}x); drag {d['perSecond']:.1f} states/s "
+                      f"(baseline {od['perSecond']:.1f}), last value drawn {d['final'] and d['drawn']}; "
+                      f"load {new['load']:.0f} ms (baseline {old['load']:.0f}, "
+                      f"{new['load'] / old['load']:.2f}x); fetch+parse only p95 {new['fetch95']:.0f} ms",
+                      flush=True)
                 if not no_3d:
                     checks = {"step p95 <= 60 ms": new["p95"] <= 60, "CPU <= 35 ms": new["cpu"] <= 35,
-                              "drag >= 20 states/s": d["perSecond"] >= 20, "last value drawn": d["final"] and d["drawn"],
+                              "drag >= 20 states/s": d["perSecond"] >= 20,
+                              "last value drawn": d["final"] and d["drawn"],
                               "load <= 1.0 s": new["load"] <= 1000}
                     missed += [f"{name}: {k}" for k, ok in checks.items() if not ok]
             browser.close()

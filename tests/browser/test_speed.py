@@ -1,0 +1,193 @@
+"""The explorer's fast drawing path, in real headless Chromium: what a slider step hands to plotly.
+
+Structure, not wall time: a step after the first draw moves the torque plot's traces in place
+(no Plotly.react, no Plotly.newPlot) and the plot then shows the server's answer for the new
+setting; a continuous drag ends with the last slider value drawn; line series are cut to the
+pixel columns of their plot while the CSV export keeps every row; and the decimation module
+itself (static/decimate.js) keeps each column's extremes, the ends and the gaps of a series.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import pytest
+
+from tests.browser.test_modules import run
+
+# Count the calls of the plotly functions that build a plot, per plot element.
+COUNT_BUILDS = """() => {
+  window.__builds = {};
+  for (const name of ['react', 'newPlot']) {
+    const orig = Plotly[name];
+    Plotly[name] = function (gd, ...rest) {
+      const id = typeof gd === 'string' ? gd : gd.id;
+      window.__builds[id] = (window.__builds[id] || 0) + 1;
+      return orig.call(this, gd, ...rest);
+    };
+  }
+}"""
+
+# What the torque plot shows against the answer the page holds for the current setting.
+TORQUE_SHOWN = """() => {
+  const app = window.cmpExplorer.app, gd = document.getElementById('plot-torque-time');
+  const sim = app.cache.data('simulate'), tq = app.cache.data('torques');
+  const total = gd.data.find((t) => t.name === 'M_s(t)');
+  const exact = gd.data.find((t) => t.name === 'exact' && (t.yaxis || 'y') === 'y');
+  const [lo, hi] = gd._fullLayout.yaxis.range;
+  const ys = gd.data.filter((t) => (t.yaxis || 'y') === 'y' && Array.isArray(t.y))
+    .flatMap((t) => t.y).filter((v) => v !== null);
+  return { current: app.cache.isCurrent('simulate', app.state) && app.cache.isCurrent('torques', app.state),
+           total: Array.from(total.y), answer: sim.series.spindle_torque, exact: exact.y[0],
+           exactAnswer: tq.methods.exact.spindle_torque, inRange: ys.every((v) => v >= lo && v <= hi),
+           pad: app.state.get('process.pad_speed') };
+}"""
+
+DRAG = """async (ms) => {
+  const slider = document.getElementById('slider-process-pad_speed');
+  const seen = new Set();
+  const on = (e) => seen.add(e.detail.params);
+  document.addEventListener('cmp:updated', on);
+  const t0 = performance.now();
+  await new Promise((resolve) => {
+    const timer = setInterval(() => {
+      if (performance.now() - t0 >= ms) { clearInterval(timer); resolve(); return; }
+      slider.value = String(Number(slider.value) + 1);
+      slider.dispatchEvent(new Event('input', { bubbles: true }));
+    }, 16);
+  });
+  window.__dragSeen = seen;
+  return Number(slider.value);
+}"""
+
+
+def test_a_slider_step_moves_the_torque_traces_without_rebuilding_the_plot(explorer, page):
+    explorer.open()
+    page.evaluate(COUNT_BUILDS)
+    before = page.evaluate(TORQUE_SHOWN)
+    page.locator("#slider-process-pad_speed").focus()
+    for _ in range(3):
+        page.keyboard.press("ArrowLeft")
+        explorer.settle()
+    shown = page.evaluate(TORQUE_SHOWN)
+    builds = page.evaluate("window.__builds")
+    assert builds.get("plot-torque-time", 0) == 0 and builds.get("plot-e-maps", 0) == 0
+    assert shown["pad"] < before["pad"]
+    assert shown["current"] and shown["total"] == shown["answer"]  # the plot shows the new answer
+    assert shown["exact"] == shown["exactAnswer"]
+    # a slower pad raises the spindle torque (M_s ∝ ω/v_p); the axis still holds every value
+    assert shown["exactAnswer"] > before["exactAnswer"]
+    assert shown["inRange"]
+    page.problems.assert_none()
+
+
+def test_a_large_jump_sets_the_axis_range_to_hold_the_data(explorer, page):
+    explorer.open()
+    page.evaluate(COUNT_BUILDS)
+    for position in ("60", "20"):  # the torque triples or more: far outside the range drawn
+        page.evaluate("(v) => { const s = document.getElementById('slider-process-pad_speed'); s.value = v;"
+                      " s.dispatchEvent(new Event('input', { bubbles: true })); }", position)
+        explorer.settle()
+        shown = page.evaluate(TORQUE_SHOWN)
+        assert shown["current"] and shown["total"] == shown["answer"] and shown["inRange"]
+    assert page.evaluate("window.__builds").get("plot-torque-time", 0) == 0
+    page.problems.assert_none()
+
+
+def test_a_two_second_drag_ends_with_the_last_value_drawn(explorer, page):
+    explorer.open()
+    page.evaluate("() => { document.getElementById('slider-process-pad_speed').value = '100'; }")
+    last = page.evaluate(DRAG, 2000)
+    record = explorer.settle()
+    assert record["ok"] and record["params"] == page.evaluate("window.cmpExplorer.stateKey()")
+    assert last > 110  # the drag moved on one position per input event
+    # the store holds the slider's last position, and the plots show the answer for it
+    assert page.evaluate("document.getElementById('slider-process-pad_speed').value") == str(last)
+    shown = page.evaluate(TORQUE_SHOWN)
+    assert shown["current"] and shown["total"] == shown["answer"]
+    # on the way, settings were drawn while the slider moved, not only the last one
+    assert page.evaluate("window.__dragSeen.size") >= 2
+    page.problems.assert_none()
+
+
+@pytest.fixture
+def narrow(browser, server_url):
+    ctx = browser.new_context(viewport={"width": 390, "height": 844}, accept_downloads=True)
+    pg = ctx.new_page()
+    yield pg
+    ctx.close()
+
+
+def test_lines_are_cut_to_the_plot_width_and_the_csv_keeps_every_row(narrow, server_url):
+    from tests.browser.conftest import ExplorerPage
+
+    explorer = ExplorerPage(narrow, server_url)
+    explorer.open()
+    out = narrow.evaluate("""() => {
+      const gd = document.getElementById('plot-factors');
+      const c = window.cmpExplorer.app.cache.data('conditioning');
+      const lam = gd.data.find((t) => t.name.startsWith('λ_s'));
+      return { width: gd._fullLayout._size.w, lengths: gd.data.map((t) => t.x.length), n: c.t.length,
+               plottedMax: Math.max(...lam.y), plottedMin: Math.min(...lam.y),
+               max: Math.max(...c.lambda_s), min: Math.min(...c.lambda_s),
+               sub: lam.x.every((x, i) => c.t.indexOf(x) >= 0
+                 && c.lambda_s[c.t.indexOf(x)] === lam.y[i]) };
+    }""")
+    assert out["n"] > 2 * out["width"] + 2  # more samples than the plot has pixel columns
+    assert all(n <= 2 * out["width"] + 2 for n in out["lengths"])
+    assert all(n < out["n"] for n in out["lengths"])
+    # the points kept are samples of the answer, the extremes among them
+    assert out["sub"] and out["plottedMax"] == out["max"] and out["plottedMin"] == out["min"]
+    with narrow.expect_download() as info:
+        narrow.click("#card-factors [data-export=csv]")
+    rows = list(csv.reader(io.StringIO(open(info.value.path()).read())))
+    assert len(rows) == out["n"] + 1  # a header and every sample
+
+
+def test_decimation_keeps_each_columns_extremes_the_ends_and_the_gaps(page, server_url):
+    page.goto(server_url + "/api/health")
+    out = run(page, """
+      const { minMaxIndices, decimateTraces } = await import('/static/decimate.js');
+      const n = 10000, x = [], y = [];
+      for (let i = 0; i < n; i++) {
+        x.push(i / n);
+        y.push(Math.sin(40 * i / n) + (i === 4321 ? 5 : 0) - (i === 777 ? 3 : 0));
+      }
+      y[5000] = null;
+      const idx = minMaxIndices(x, y, 100);
+      // 100 columns over the x range
+      const column = (v) => Math.min(99, Math.floor((v - x[0]) * 100 / (x[n - 1] - x[0])));
+      const columns = new Map();
+      for (let i = 0; i < n; i++) if (y[i] !== null) {
+        const c = column(x[i]);
+        const m = columns.get(c) || { lo: Infinity, hi: -Infinity };
+        m.lo = Math.min(m.lo, y[i]); m.hi = Math.max(m.hi, y[i]); columns.set(c, m);
+      }
+      const kept = new Map();
+      for (const i of idx) if (y[i] !== null) {
+        const c = column(x[i]);
+        const m = kept.get(c) || { lo: Infinity, hi: -Infinity };
+        m.lo = Math.min(m.lo, y[i]); m.hi = Math.max(m.hi, y[i]); kept.set(c, m);
+      }
+      const sameExtremes = [...columns].every(([c, m]) => kept.get(c) && kept.get(c).lo === m.lo
+        && kept.get(c).hi === m.hi);
+      const short = minMaxIndices([0, 1, 2], [3, 1, 2], 100);
+      const traces = decimateTraces([
+        { type: 'scatter', mode: 'lines', x, y, customdata: y.map((v, i) => i) },
+        { type: 'scatter', mode: 'markers', x, y },
+        { type: 'heatmap', x, y, z: [[1]] },
+      ], 100);
+      const t = traces[0];
+      return { count: idx.length, ascending: idx.every((v, i) => i === 0 || v > idx[i - 1]),
+               ends: [idx[0], idx[idx.length - 1]], gap: idx.includes(5000),
+               spikes: [idx.includes(4321), idx.includes(777)], sameExtremes, short, picked: t.x.length,
+               custom: t.customdata.every((c, i) => t.x[i] === x[c] && t.y[i] === y[c]),
+               untouched: traces[1].x.length };
+    """)
+    assert out["count"] <= 2 * 100 + 3  # two a column, the ends and the gap
+    assert out["ascending"] and out["ends"] == [0, 9999] and out["gap"]
+    assert out["spikes"] == [True, True] and out["sameExtremes"]
+    assert out["short"] == [0, 1, 2]  # a series short enough already is kept whole
+    assert out["picked"] == out["count"] and out["custom"]  # customdata picked with the points
+    assert out["untouched"] == 10000  # markers are not cut
