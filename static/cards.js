@@ -297,7 +297,7 @@ export class PlotCards {
     const entries = `${ctx.width}|${ctx.fontSize}|${names}`;
     const measured = this.fastDraw && this.legendTop.get(def.id)?.entries === entries ? this.legendTop.get(def.id).t : 0;
     const fitted = fitTopLegend(all, layout, ctx.width, ctx.fontSize, measured);
-    if (this.fastDraw) {
+    if (this.fastDraw && ctx.width >= 100) { // not for a plot laid out at no width (a hidden view)
       const m = fitted.margin || {};
       all = decimateTraces(all, Math.max(1, ctx.width - (m.l ?? 80) - (m.r ?? 80)));
     }
