@@ -22,7 +22,11 @@ requests without drawing, what the server and the network alone cost. Targets: s
 <= 35 ms CPU per step, >= 20 drawn states per second in a drag, load <= 1.0 s. ``--without-3d``
 adds runs with the embedded 3D view (static/scene.js) left out.
 
-Run: ``python bench/bench_browser.py [--n 30] [--quick] [--without-3d]``.
+``--smoke`` (run by ``.ci/run``) measures the default view at 1366 x 768 only and fails when the page
+is not clearly faster than its own baseline: CPU per step <= 0.8x and step p95 <= 0.9x the
+``?draw=full`` figures, >= 3 states/s in a drag, the last value drawn.
+
+Run: ``python bench/bench_browser.py [--n 30] [--quick] [--smoke] [--without-3d]``.
 """
 
 from __future__ import annotations
@@ -212,7 +216,12 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="one lesson only, one viewport")
     ap.add_argument("--without-3d", action="store_true",
                     help="also measure with the embedded 3D view (static/scene.js) not loaded")
+    ap.add_argument("--smoke", action="store_true",
+                    help="CI: the default view at 1366 x 768 only, against bounds looser than the targets and "
+                         "relative to the baseline of the same run (which a busy machine slows down alike)")
     args = ap.parse_args()
+    if args.smoke:
+        args.quick, args.n = True, min(args.n, 15)
     from playwright.sync_api import sync_playwright
 
     proc, port = start_server()
@@ -224,6 +233,8 @@ def main() -> int:
             lessons = [x["id"] for x in json.load(r)["lessons"]]
         viewports = [(1366, 768)] if args.quick else [(1366, 768), (1920, 1080)]
         runs = [(v, s, False) for v in viewports for s in scenarios(lessons, args.quick)]
+        if args.smoke:
+            runs = runs[:1]
         if args.without_3d:
             runs += [(v, s, True) for v in viewports for s in scenarios(lessons, True)[:1]]
         with sync_playwright() as pw:
@@ -245,7 +256,13 @@ def main() -> int:
                       f"load {new['load']:.0f} ms (baseline {old['load']:.0f}, "
                       f"{new['load'] / old['load']:.2f}x); fetch+parse only p95 {new['fetch95']:.0f} ms",
                       flush=True)
-                if not no_3d:
+                if args.smoke:
+                    checks = {"CPU per step <= 0.8x the baseline's": new["cpu"] <= 0.8 * old["cpu"],
+                              "step p95 <= 0.9x the baseline's": new["p95"] <= 0.9 * old["p95"],
+                              "drag >= 3 states/s": d["perSecond"] >= 3,
+                              "last value drawn": d["final"] and d["drawn"]}
+                    missed += [f"{name}: {k}" for k, ok in checks.items() if not ok]
+                elif not no_3d:
                     checks = {"step p95 <= 60 ms": new["p95"] <= 60, "CPU <= 35 ms": new["cpu"] <= 35,
                               "drag >= 20 states/s": d["perSecond"] >= 20,
                               "last value drawn": d["final"] and d["drawn"],

@@ -3,7 +3,7 @@
 
 import { decimateTraces } from "./decimate.js";
 import { exportCsv, exportJson, exportPng, exportSvg, settingsText } from "./exports.js";
-import { moveTraces, structureKey } from "./redraw.js";
+import { afterMove, moveTraces, structureKey } from "./redraw.js";
 import { accepts, field } from "./schema.js";
 import { sourceKey } from "./sources.js";
 
@@ -240,7 +240,7 @@ export class PlotCards {
     requestAnimationFrame(() => {
       for (const card of this.order) {
         const gd = card.querySelector(".plot");
-        if (!card.hidden && gd && gd._fullLayout && window.Plotly) window.Plotly.Plots.resize(gd);
+        if (!card.hidden && gd && gd._fullLayout && window.Plotly) afterMove(gd, () => window.Plotly.Plots.resize(gd));
       }
     });
   }
@@ -306,6 +306,12 @@ export class PlotCards {
       this.shown.set(def.id, { traces: all, key: structureKey(all, fitted) });
       return moved.then(() => { if (def.after) def.after(gd, data, ctx); });
     }
+    // drawn anew once a move still being drawn is done (until then the next step draws anew too)
+    this.shown.delete(def.id);
+    return afterMove(gd, () => this.#react(def, gd, data, ctx, all, layout, fitted, entries));
+  }
+
+  #react(def, gd, data, ctx, all, layout, fitted, entries) {
     gd._ownRanges = {};
     const pristine = JSON.parse(JSON.stringify(fitted)); // plotly writes its ranges into the layout
     Plotly.react(gd, all, fitted, plotConfig(def));
@@ -320,7 +326,6 @@ export class PlotCards {
     untabModebar(gd);
     if (def.after) def.after(gd, data, ctx);
     this.shown.set(def.id, { traces: all, key: structureKey(all, pristine) });
-    return null;
   }
 
   drawAll() { for (const def of this.plots) this.draw(def, true); }

@@ -23,6 +23,7 @@ const BUSY_MS = 200; // show the busy indicator when an update takes longer than
 // given up for the newer setting instead (its requests are cancelled).
 const SUPERSEDE_MS = 1000;
 const FRAME_FALLBACK_MS = 50; // an update waits for the next animation frame, at most this long
+const URL_MS = 250; // the address is rewritten at most this often while the setting moves
 
 // The setting an update cycle fetches and draws, frozen when it starts: what the render functions
 // and the source cache read from a state ({params, sim, get(path)}).
@@ -59,6 +60,8 @@ export class Explorer {
     // `?draw=full`: the old drawing path (debounced updates, every plot drawn with Plotly.react)
     this.fullDraw = new URLSearchParams(window.location.search).get("draw") === "full";
     this.last = null; // record of the last finished update cycle
+    this.urlAt = -Infinity; // when the address was last rewritten
+    this.urlTimer = 0;
     this.controls = new Controls({
       registry, state: this.state, units: this.units, frontEl: el("front-controls"), groupsEl: el("param-groups"),
       onUnchanged: () => this.#schedule(), onValidity: () => this.#markInvalid(),
@@ -131,9 +134,25 @@ export class Explorer {
     if (url !== window.location.pathname + window.location.search) window.history.replaceState(null, "", url);
   }
 
+  // The address follows the store at most every URL_MS during a drag (a history entry costs the
+  // page a same-document navigation, and the browser fetches the icon again); the first change
+  // after a pause, and the end of every update cycle, bring it up to date at once.
+  #syncUrlSoon() {
+    const wait = this.urlAt + URL_MS - performance.now();
+    if (wait <= 0) { this.#flushUrl(); return; }
+    if (!this.urlTimer) this.urlTimer = setTimeout(() => this.#flushUrl(), wait);
+  }
+
+  #flushUrl() {
+    clearTimeout(this.urlTimer);
+    this.urlTimer = 0;
+    this.urlAt = performance.now();
+    this.syncUrl();
+  }
+
   // ----------------------------------------------------------------- state changes
   #changed(change) {
-    this.syncUrl();
+    this.#syncUrlSoon();
     if (change.kind === "units") {
       this.cards.drawAll();
       this.#headline();
@@ -212,7 +231,7 @@ export class Explorer {
     if (!failures.length && this.state.key() === paramsKey) this.lastGood = state.params;
     this.#showFailures(failures);
     this.#markInvalid(state);
-    if (failures.length) this.syncUrl();
+    if (failures.length || this.urlTimer) this.#flushUrl();
     this.#setDerived();
     const detail = { cycle, ms: performance.now() - t0, plots: plots.map((p) => p.id), ok: !failures.length,
                      params: paramsKey };

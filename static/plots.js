@@ -91,12 +91,14 @@ function renderTorqueTime(data, ctx) {
   }
   // fixed margins (no automargin): plotly then draws the plot once, not a second time to make room
   const fixed = { automargin: false };
+  const grow = Math.max(1, ctx.fontSize / 13); // 13 px: the plots' type at the page's default size
   const layout = baseLayout(ctx, {
     xaxis: axis("time t [s]", { anchor: "y2", ...fixed }),
     yaxis: axis("M_s [N·m]", { domain: [0.56, 1], ...fixed }),
     yaxis2: axis("M_r [N·m]", { domain: [0, 0.44], ...fixed }),
     legend: { orientation: "h", x: 0, y: 1.02, yanchor: "bottom", font: { size: ctx.fontSize - 2 } },
-    margin: { l: 64, r: 18, t: 34, b: 46, autoexpand: false },
+    // scaled with the type (presenter mode): tick labels and axis titles keep their room
+    margin: { l: Math.round(64 * grow), r: 18, t: 34, b: Math.round(46 * grow), autoexpand: false },
   });
   return { traces, layout };
 }

@@ -97,7 +97,25 @@ export function moveTraces(gd, before, traces, layout) {
   if (ranges === null) return false;
   for (const [name, { range }] of Object.entries(ranges)) gd._ownRanges[name] = range;
   const data = changed.map((i) => Object.fromEntries(MOVING.filter((k) => k in traces[i]).map((k) => [k, traces[i][k]])));
-  return Plotly.animate(gd, { data, traces: changed, layout: ranges },
+  const move = Plotly.animate(gd, { data, traces: changed, layout: ranges },
     { transition: { duration: 0 }, frame: { duration: 0, redraw: false }, mode: "immediate" })
-    .catch(() => {}); // rejected when a newer move interrupts it: that one draws
+    .catch(() => {}) // rejected when a newer move interrupts it: that one draws
+    .finally(() => { if (moves.get(gd) === move) moves.delete(gd); });
+  moves.set(gd, move);
+  return move;
+}
+
+// plot element -> the promise of the move plotly is drawing (its transition runs in the next frames)
+const moves = new WeakMap();
+
+// Whether plotly is still drawing a move of `gd`.
+export const moving = (gd) => moves.has(gd);
+
+// Run `draw()` (a Plotly.react, a resize, a relayout) once the move being drawn in `gd` is done: the
+// move's frame would otherwise reach for elements the drawing has replaced. Returns null when `draw`
+// ran at once, else the promise of its run.
+export function afterMove(gd, draw) {
+  const move = moves.get(gd);
+  if (!move) { draw(); return null; }
+  return move.then(() => draw());
 }

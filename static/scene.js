@@ -11,6 +11,7 @@
 // its update cycles (explorer.onUpdated), and reads the torque plot's time axis.
 
 import { PALETTE } from "./palette.js";
+import { afterMove, moving } from "./redraw.js";
 
 const CURSOR_MS = 100; // the torque-plot cursor follows the playing clock this often
 const STATUS_MS = 3000; // how often the view asks whether its viewer is connected
@@ -56,6 +57,7 @@ export class SceneView {
     this.clock = new Clock();
     this.userPlaying = true;
     this.inView = false;
+    this.paramsLater = false; // a setting changed while out of sight, not yet sent
     this.view = { color_by: "speed", arrows: true, units: explorer.state.units }; // units: of the legend
     this.pending = null; // body parts waiting to be pushed
     this.scheduled = false;
@@ -115,7 +117,9 @@ export class SceneView {
     el("scene-arrows").addEventListener("change", (e) => { this.view.arrows = e.target.checked; this.queue({ view: { ...this.view } }); });
 
     this.explorer.state.subscribe((change) => {
-      if (change.kind !== "units") { this.queue({ params: true }); return; }
+      // out of sight, the scene is told the newest setting when it comes back into view: a drag
+      // of a slider does not re-shape a scene nobody sees
+      if (change.kind !== "units") { if (this.inView) this.queue({ params: true }); else this.paramsLater = true; return; }
       this.view.units = this.explorer.state.units; // the legend follows the page's units
       this.queue({ view: { ...this.view } });
     });
@@ -139,6 +143,7 @@ export class SceneView {
     const obs = new IntersectionObserver((entries) => {
       for (const e of entries) this.inView = e.isIntersecting;
       if (this.inView) this.#load();
+      if (this.inView && this.paramsLater) { this.paramsLater = false; this.queue({ params: true }); }
       this.#syncPlaying();
     }, { root: el("main"), rootMargin: "100px 0px" });
     obs.observe(target);
@@ -296,6 +301,13 @@ export class SceneView {
   #drawCursor(t) {
     const gd = this.explorer.plotElement(TORQUE_PLOT);
     if (!gd || !gd._fullLayout || typeof Plotly === "undefined") return;
+    if (moving(gd)) { // drawn after the move plotly is drawing, once
+      if (!this.cursorQueued) {
+        this.cursorQueued = true;
+        afterMove(gd, () => { this.cursorQueued = false; this.#drawCursor(this.clock.now()); });
+      }
+      return;
+    }
     const others = ((gd.layout && gd.layout.shapes) || []).filter((s) => s.name !== CURSOR_NAME);
     if (gd.layout?.xaxis?.visible === false) { // the plot shows a message (no time axis): no cursor
       if (others.length !== (gd.layout.shapes || []).length) Plotly.relayout(gd, { shapes: others });

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import EXPLORER, api_client
+from tests.conftest import EXPLORER
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -103,12 +103,6 @@ def test_sigterm_during_a_running_request_still_exits_cleanly():
 
 
 # -- a failure inside one computation -------------------------------------------------
-@pytest.fixture
-def client():
-    with api_client() as c:
-        yield c
-
-
 def test_a_failing_model_function_gives_an_error_with_a_message_and_the_server_stays_healthy(
         client, monkeypatch):
     from cmpmodel import torque

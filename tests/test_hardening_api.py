@@ -9,20 +9,12 @@ import time
 import numpy as np
 import pytest
 from cmp_explorer.api.responses import csv_chunks, csv_text, json_chunks
-from cmp_explorer.main import create_app
-from cmp_explorer.settings import Settings
 from cmp_explorer.viser_proxy import REPLACED_CODE
-from fastapi.testclient import TestClient
 
 from cmpmodel import Params, conditioning
 from cmpmodel import monitor as mon
+from tests.conftest import api_client
 from tests.test_scene import PROTOCOL, _camera_message
-
-
-@pytest.fixture(scope="module")
-def client():
-    with TestClient(create_app(Settings(warmup=False, allowed_hosts=("testserver",)))) as c:
-        yield c
 
 
 def _suggested_number(allowed: str) -> float:
@@ -57,8 +49,7 @@ def test_the_suggested_dt_of_a_synthetic_log_is_accepted(client):
 def test_the_suggested_coverage_sweeps_are_accepted():
     # the limit just below the work of 505 sweeps: an estimate proportional to the sweeps says 505
     limit = conditioning.coverage_work(Params(), n_sweeps=505, n_xi=60, n_y=40) * (1 - 1e-6)
-    app = create_app(Settings(warmup=False, allowed_hosts=("testserver",), max_coverage_work=int(limit)))
-    with TestClient(app) as c:
+    with api_client(max_coverage_work=int(limit)) as c:
         window = {"coverage": True, "coverage_xi": 60, "coverage_y": 40, "points": 50}
         r = c.post("/api/conditioning", json={"window": {**window, "coverage_sweeps": 2000}})
         assert r.status_code == 422, r.text[:500]
@@ -72,10 +63,9 @@ def test_the_suggested_coverage_sweeps_are_accepted():
 
 def test_the_body_limit_of_a_csv_upload_names_what_the_csv_check_accepts():
     limit = 4096
-    app = create_app(Settings(warmup=False, allowed_hosts=("testserver",), max_csv_bytes=limit))
     row = "0.{i:04d},1.0,1.0,30000,1.0,1.0,{pad}\n"
     header = ",".join(mon.CSV_COLUMNS) + ",note\n"
-    with TestClient(app) as c:
+    with api_client(max_csv_bytes=limit) as c:
         too_big = header + "".join(row.format(i=i, pad="x") for i in range(1, 3000))
         r = c.post("/api/monitor/analyze", content=too_big, headers={"Content-Type": "text/csv"})
         assert r.status_code == 413

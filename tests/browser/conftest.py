@@ -83,7 +83,7 @@ class PageProblems:
         self.console: list[str] = []
         self.failed: list[str] = []
         page.on("console", lambda m: self.console.append(m.text) if m.type == "error" else None)
-        page.on("pageerror", lambda e: self.console.append(f"uncaught: {e}"))
+        page.on("pageerror", lambda e: self.console.append(f"uncaught: {e}\n{e.stack or ''}"))
         page.on("requestfailed", lambda r: self.failed.append(f"{r.url}: {r.failure}")
                 if "net::ERR_ABORTED" not in (r.failure or "") else None)
         page.on("response", lambda r: self.failed.append(f"{r.url}: HTTP {r.status}")

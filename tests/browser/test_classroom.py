@@ -39,6 +39,19 @@ def boxes_overlap(a, b) -> bool:
 COLORBAR = "document.getElementById('plot-velocity-field')._fullData[0].colorbar.title.text"
 
 
+# The axis titles of a plot that touch one of its tick labels: [[title, tick label], ...].
+TITLES_CLEAR_OF_TICKS = """(id) => {
+  const gd = document.getElementById('plot-' + id);
+  const box = (e) => e.getBoundingClientRect();
+  const touch = (a, b) => a.left < b.right && b.left < a.right && a.top < b.bottom && b.top < a.bottom;
+  const titles = [...gd.querySelectorAll('.infolayer g[class$="title"] text')].filter((t) => t.textContent);
+  const ticks = [...gd.querySelectorAll('[class*="axislayer-above"] text')].filter((t) => t.textContent);
+  const out = [];
+  for (const t of titles) for (const k of ticks) if (touch(box(t), box(k))) out.push([t.textContent, k.textContent]);
+  return out;
+}"""
+
+
 def significant(text: str) -> int:
     """Significant digits of a number as written ("0.000120" -> 2, "1.5e-07" -> 2)."""
     return len(text.lstrip("-").split("e")[0].replace(".", "").strip("0")) or 1
@@ -82,6 +95,8 @@ def test_presenter_mode_from_the_address_shows_the_lessons_plots_large_and_steps
         size_drawn = page.evaluate("id => { const gd = document.getElementById('plot-' + id);"
                                    " return [gd._fullLayout.width, gd.clientWidth]; }", pid)
         assert abs(size_drawn[0] - size_drawn[1]) <= 2, (pid, size_drawn)
+        # at the large type, an axis title keeps clear of its tick labels
+        assert page.evaluate(TITLES_CLEAR_OF_TICKS, pid) == [], pid
     page.screenshot(path=str(artifacts_dir / f"presenter-lesson-{w}x{h}.png"))
 
     # → with no pick shows the answer; → again goes to the next prediction; ← back; 1-9 pick

@@ -166,7 +166,8 @@ def test_a_preset_loads(explorer, page):
 
 
 def test_csv_download_has_the_expected_columns(explorer, page, artifacts_dir):
-    explorer.open()
+    # in SI (the page's engineering units give the columns in ft/min and rpm: tests/browser/test_classroom.py)
+    explorer.open("units=si")
     with page.expect_download() as info:
         page.click("#card-stribeck [data-export=csv]")
     dl = info.value
