@@ -47,7 +47,9 @@ TITLES_CLEAR_OF_TICKS = """(id) => {
   const titles = [...gd.querySelectorAll('.infolayer g[class$="title"] text')].filter((t) => t.textContent);
   const ticks = [...gd.querySelectorAll('[class*="axislayer-above"] text')].filter((t) => t.textContent);
   const out = [];
-  for (const t of titles) for (const k of ticks) if (touch(box(t), box(k))) out.push([t.textContent, k.textContent]);
+  for (const t of titles) {
+    for (const k of ticks) if (touch(box(t), box(k))) out.push([t.textContent, k.textContent]);
+  }
   return out;
 }"""
 
