@@ -218,7 +218,7 @@ def main() -> int:
                     help="also measure with the embedded 3D view (static/scene.js) not loaded")
     ap.add_argument("--smoke", action="store_true",
                     help="CI: the default view at 1366 x 768 only, against bounds looser than the targets "
-                         "and relative to the baseline of the same run (which a busy machine slows down alike)")
+                         "and relative to the baseline of the same run (a busy machine slows both alike)")
     args = ap.parse_args()
     if args.smoke:
         args.quick, args.n = True, min(args.n, 15)
