@@ -13,6 +13,7 @@ import { SourceCache } from "./cache.js";
 import { DRIVE } from "./headline.js";
 import { fmt } from "./format.js";
 import { ALWAYS, sourcesOf } from "./sources.js";
+import { decodeValue, encodeValue } from "./state.js";
 
 export const MAX_SNAPSHOTS = 4;
 // one colour per snapshot slot, apart from the plots' own colours
@@ -23,21 +24,7 @@ const NAMES = "ABCD";
 // A snapshot in the URL: `<name>*<path>*<value>*<path>*<value>…` with only the parameters and
 // time-series options ("sim.<key>") that differ from the defaults: "*" is the one character a URL
 // query carries unescaped that no path or value contains (nor a name: cleanName() replaces it).
-// Values as in the state's own query (12 significant digits, null as "auto").
-
-function encodeValue(v) {
-  if (v === null) return "auto";
-  if (typeof v === "number") return String(Number(v.toPrecision(12)));
-  return String(v);
-}
-
-function decodeValue(raw, spec) {
-  if (raw === "auto" && spec.nullable) return null;
-  if (spec.type === "bool") return raw === "true" || raw === "1";
-  if (spec.type === "choice") return raw;
-  const x = Number(raw);
-  return Number.isFinite(x) ? x : raw;
-}
+// Values as in the state's own query (encodeValue of state.js: 12 significant digits, null as "auto").
 
 // A snapshot name as kept: trimmed, at most 24 characters, no "*".
 export function cleanName(name) { return String(name).replace(/\*/g, "·").trim().slice(0, 24); }

@@ -156,13 +156,14 @@ export class State {
   #allPaths() { return [...this.specs.keys(), ...Object.keys(this.simDefaults).map((k) => `sim.${k}`)]; }
 }
 
-function encodeValue(v) {
+// A value in an address (the state's query and the snapshots of compare.js), and back.
+export function encodeValue(v) {
   if (v === null) return "auto";
   if (typeof v === "number") return String(Number(v.toPrecision(12)));
   return String(v);
 }
 
-function decodeValue(raw, spec) {
+export function decodeValue(raw, spec) {
   if (raw === "auto" && spec.nullable) return null;
   if (spec.type === "bool") return raw === "true" || raw === "1";
   if (spec.type === "choice") return raw;
