@@ -142,3 +142,19 @@ def database_url(request, tmp_path):
         with admin.begin() as conn:
             conn.exec_driver_sql(f"DROP SCHEMA {schema} CASCADE")
         admin.dispose()
+
+
+def steady_torques_at(truth, conds):
+    """Exact steady roller and spindle torques [N·m] of ``truth`` (a ``Params``) at each condition
+    ``(pressure, pad_speed, carrier_speed)`` of ``conds``: two arrays."""
+    import numpy as np
+
+    from cmpmodel import torque
+
+    mr, ms = [], []
+    for p, v, w in conds:
+        at = truth.updated({"process": {"pressure": p, "pad_speed": v, "carrier_speed": w}})
+        st = torque.steady_torques(at)
+        mr.append(st.roller_torque)
+        ms.append(st.spindle_torque)
+    return np.array(mr), np.array(ms)

@@ -14,22 +14,12 @@ import numpy as np
 import pytest
 
 import cmpmodel
-from cmpmodel import Params, identification, torque
+from cmpmodel import Params, identification
 from cmpmodel import monitor as mon
 from cmpmodel.integrals import e_integrals
+from tests.conftest import steady_torques_at
 
 NO_COND = {"conditioner": {"enabled": False}}
-
-
-def _torques(truth: Params, conds):
-    """Exact steady roller and spindle torques at each condition (p, v_p, omega) [N·m]."""
-    mr, ms = [], []
-    for p, v, w in conds:
-        at = truth.updated({"process": {"pressure": p, "pad_speed": v, "carrier_speed": w}})
-        st = torque.steady_torques(at)
-        mr.append(st.roller_torque)
-        ms.append(st.spindle_torque)
-    return np.array(mr), np.array(ms)
 
 
 def test_the_fit_is_one_function_under_its_old_names():
@@ -44,7 +34,7 @@ def test_noise_free_points_give_back_the_true_parameters():
                                            "sigma2": 0.008}, **NO_COND})
     conds = [(p, v, w) for p in (1e4, 3e4) for v in (0.005, 0.02, 0.05, 0.3, 1.0, 2.0) for w in (0.5, 2.0)]
     P = np.array(conds)
-    mr, ms = _torques(truth, conds)
+    mr, ms = steady_torques_at(truth, conds)
     fit = identification.fit_steady(P[:, 0], P[:, 1], P[:, 2], mr, ms, params=Params.from_dict(NO_COND),
                                     roller_std=0.05, spindle_std=0.05)
     assert fit.converged and fit.held == ("theta",)
@@ -80,7 +70,7 @@ def test_where_the_model_is_linear_the_fit_is_weighted_linear_least_squares():
     truth = base.updated({"friction": {"mu_c": 0.32, "sigma2": 0.009}})
     conds = [(p, v, w) for p in (1e4, 2e4, 3e4) for v in (0.5, 1.0, 2.0) for w in (1.0, 2.0)]
     P = np.array(conds)
-    mr, ms = _torques(truth, conds)
+    mr, ms = steady_torques_at(truth, conds)
     rng = np.random.default_rng(21)
     roller_std, spindle_std = 0.05, 0.02
     yr = mr + rng.normal(0.0, roller_std, mr.size)
@@ -110,7 +100,7 @@ def test_intervals_shrink_as_one_over_the_root_of_the_repeats():
     base = Params.from_dict(NO_COND)
     truth = base.updated({"friction": {"mu_c": 0.32, "sigma2": 0.009}})
     conds = [(p, v, w) for p in (1e4, 3e4) for v in (0.5, 2.0) for w in (1.0, 2.0)]
-    mr, ms = _torques(truth, conds)
+    mr, ms = steady_torques_at(truth, conds)
     fits = []
     for repeats in (1, 4):
         P = np.array(conds * repeats)
@@ -130,7 +120,7 @@ def test_a_parameter_the_conditions_cannot_separate_is_held_and_named():
     base = Params.from_dict(NO_COND)
     conds = [(p, v, w) for p in (1e4, 3e4) for v in (0.5, 2.0) for w in (1.0, 2.0)]
     P = np.array(conds)
-    mr, ms = _torques(base.updated({"friction": {"mu_c": 0.3}}), conds)
+    mr, ms = steady_torques_at(base.updated({"friction": {"mu_c": 0.3}}), conds)
     fit = identification.fit_steady(P[:, 0], P[:, 1], P[:, 2], mr, ms, params=base, fit=("mu_c", "theta"),
                                     roller_std=0.05)
     assert fit.held == ("theta",) and fit.std["theta"] is None and fit.ci["theta"] is None

@@ -22,6 +22,7 @@ from cmpmodel._kernels import monitor as kernel
 from cmpmodel._kernels import monitor_types as kt
 from cmpmodel.errors import ParameterError
 from cmpmodel.simulate import RecipeStep, simulate
+from tests.conftest import steady_torques_at
 
 P0 = Params()
 #: a recipe with an idle step (no pressure) and changes of pressure and both speeds
@@ -390,13 +391,9 @@ def test_spectrum_peak_and_parseval():
 
 # --------------------------------------------------------------------------- static multi-condition fit
 def _steady_points(truth, conds, noise, rng):
-    mr, ms = [], []
-    for p, v, w in conds:
-        at = truth.updated({"process": {"pressure": p, "pad_speed": v, "carrier_speed": w}})
-        st = torque.steady_torques(at)
-        mr.append(st.roller_torque)
-        ms.append(st.spindle_torque)
-    return (np.array(mr) + rng.normal(0, noise, len(conds)), np.array(ms) + rng.normal(0, noise, len(conds)))
+    """The exact steady torques at each condition with noise added."""
+    mr, ms = steady_torques_at(truth, conds)
+    return mr + rng.normal(0, noise, len(conds)), ms + rng.normal(0, noise, len(conds))
 
 
 def test_steady_fit_recovers_the_friction_parameters_and_names_theta_and_mu_c():

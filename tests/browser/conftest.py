@@ -169,6 +169,18 @@ def explorer(page, server_url) -> ExplorerPage:
 SIZES = {"phone": (390, 844), "laptop": (1366, 768), "projector": (1920, 1080)}
 
 
+@pytest.fixture
+def blank(page, server_url):
+    """A page on the explorer's origin that runs nothing of the explorer itself."""
+    page.goto(server_url + "/api/health")
+    return page
+
+
+def run(page, body: str, arg=None):
+    """Evaluate ``body`` (the inside of an async strict-mode function of ``arg``) in the page."""
+    return page.evaluate(f"async (arg) => {{ 'use strict'; {body} }}", arg)
+
+
 def block_outside(page, base_url: str) -> list[str]:
     """Abort every request of ``page`` that does not go to ``base_url``; returns the list of those aborted."""
     blocked: list[str] = []

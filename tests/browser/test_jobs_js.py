@@ -5,24 +5,12 @@ over its delay, with a Cancel button that stops it."""
 
 from __future__ import annotations
 
-import pytest
+from tests.browser.conftest import run
 
 #: A sweep of a minute or more (40,000 points of the conditioning ripple): long enough to cancel.
 LONG_SWEEP = {"sweep": {"vary": {"process.pad_speed": [0.5 + 0.01 * i for i in range(200)],
                                  "process.pressure": [1e4 + 100.0 * j for j in range(200)]},
                         "outputs": ["roller_ripple"]}}
-
-
-@pytest.fixture
-def blank(page, server_url):
-    """A page on the explorer's origin that runs nothing of the explorer itself."""
-    page.goto(server_url + "/api/health")
-    return page
-
-
-def run(page, body: str, arg=None):
-    """Evaluate ``body`` (the inside of an async strict-mode function of ``arg``) in the page."""
-    return page.evaluate(f"async (arg) => {{ 'use strict'; {body} }}", arg)
 
 
 WAIT_STATUS = """

@@ -18,20 +18,9 @@ from cmp_explorer.api.routes.monitor import SynthesisOptions
 from cmp_explorer.schemas import SimulationOptions
 
 from cmpmodel import PARAMETERS, units
+from tests.browser.conftest import run
 
 FT_MIN = 0.3048 / 60
-
-
-@pytest.fixture
-def blank(page, server_url):
-    """A page on the explorer's origin that runs nothing of the explorer itself."""
-    page.goto(server_url + "/api/health")
-    return page
-
-
-def run(page, body: str, arg=None):
-    """Evaluate ``body`` (the inside of an async strict-mode function of ``arg``) in the page."""
-    return page.evaluate(f"async (arg) => {{ 'use strict'; {body} }}", arg)
 
 
 SETUP = """

@@ -14,7 +14,7 @@ import io
 
 import pytest
 
-from tests.browser.test_modules import run
+from tests.browser.conftest import run
 
 # Count the calls of the plotly functions that build a plot, per plot element.
 COUNT_BUILDS = """() => {
