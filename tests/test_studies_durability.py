@@ -4,6 +4,7 @@ the database checked."""
 
 from __future__ import annotations
 
+import http.client
 import json
 import os
 import random
@@ -67,7 +68,9 @@ def test_acknowledged_saves_survive_kill_9(database_url):
                      "name": f"säve {k}/{i}"}
             try:
                 study_id = post_study(base, f"burst {k}-{i}", state)
-            except (OSError, urllib.error.URLError) as exc:  # the server is gone
+            # the server is gone: before the answer, or between its headers and its body (IncompleteRead:
+            # the client never learnt the id, so the save was not acknowledged)
+            except (OSError, urllib.error.URLError, http.client.HTTPException) as exc:
                 with lock:
                     failures.append(exc)
                 return
