@@ -141,9 +141,14 @@ def test_a_slider_recolours_the_wafer_and_the_tool_switch_shows_the_platen(page,
     assert omega == pytest.approx(4 * math.pi)
     assert after["/wafer/stick_point"]["position"][1] == pytest.approx(-(200 * 0.3048 / 60) / omega, rel=1e-6)
     assert after["/pad/belt"]["vertices_digest"] == before["/pad/belt"]["vertices_digest"]
-    page.wait_for_timeout(800)
-    img1 = frame_pixels(page)
-    assert np.abs(img1 - img0).mean() > 0.3  # the change is on screen, not only on the server
+    # the change is on screen, not only on the server (software WebGL may take a few frames to show it)
+    deadline = time.monotonic() + 10
+    while True:
+        page.wait_for_timeout(400)
+        img1 = frame_pixels(page)
+        if np.abs(img1 - img0).mean() > 0.3 or time.monotonic() > deadline:
+            break
+    assert np.abs(img1 - img0).mean() > 0.3
     Image.fromarray(img1.astype(np.uint8)).save(artifacts_dir / "scene-3d-stick-point.png")
     # the tool-kind switch: a round platen instead of the belt, without rebuilding the scene
     connects = api(server_url, f"/api/scene/{tab}")["connects"]

@@ -175,7 +175,9 @@ def test_rename_and_delete_with_a_confirmation(explorer, server_url):
     item(page, new_name).get_by_role("button", name="Delete for good").click()
     wait_event(page, before, "deleted")
     assert api(server_url, "GET", f"/api/studies/{study['id']}")[0] == 404
-    assert page.locator("#studies-list > li", has_text=new_name).count() == 0
+    # the list is fetched again after the delete: its entry goes once that answer is in
+    wait_until(page, "(n) => ![...document.querySelectorAll('#studies-list > li')]"
+                     ".some((li) => li.textContent.includes(n))", new_name)
     assert "No study open" in page.inner_text("#studies-current")
     assert f"Deleted “{new_name}”" in page.inner_text("#studies-status")
     page.problems.assert_none()
