@@ -133,8 +133,7 @@ export class SceneView {
     this.queue({ params: true, view: { ...this.view }, time: this.#timeBody() });
     this.#observe(card || this.host);
     setInterval(() => this.#checkStatus(), STATUS_MS);
-    const tick = () => { this.#tick(); requestAnimationFrame(tick); };
-    requestAnimationFrame(tick);
+    this.#wake();
   }
 
   // ----------------------------------------------------------------- the viewer iframe
@@ -218,7 +217,7 @@ export class SceneView {
         this.server = s;
         this.pushes += 1;
         // keep the page clock on the server's (its answer is at most a round trip old)
-        if (!this.pending || !this.pending.time) this.clock.fromServer(s);
+        if (!this.pending || !this.pending.time) { this.clock.fromServer(s); this.#wake(); }
         this.lastPush = { ms: performance.now() - sent, state: s };
         document.dispatchEvent(new CustomEvent("cmp:scene", { detail: { tab: this.tab, state: s } }));
       }).catch(() => this.setStatus("server unreachable"));
@@ -242,6 +241,7 @@ export class SceneView {
     this.clock.playing = want;
     this.clock.anchor(t);
     this.queue({ time: { playing: want, t } });
+    this.#wake();
   }
 
   setPlaying(on) {
@@ -291,11 +291,12 @@ export class SceneView {
     this.#drawCursor(this.clock.now()); // a redraw of the plot drops the cursor shape
   }
 
+  // (written only when they change: each write would cost the page a style, layout and paint pass)
   #showTime(t) {
-    const out = el("scene-time");
-    if (out) out.textContent = `t = ${t.toFixed(2)} s`;
-    const scrub = el("scene-scrub");
-    if (scrub && document.activeElement !== scrub) scrub.value = String(Math.round((1000 * t) / this.timeRange()));
+    const out = el("scene-time"), text = `t = ${t.toFixed(2)} s`;
+    if (out && out.textContent !== text) out.textContent = text;
+    const scrub = el("scene-scrub"), at = String(Math.round((1000 * t) / this.timeRange()));
+    if (scrub && document.activeElement !== scrub && scrub.value !== at) scrub.value = at;
   }
 
   #drawCursor(t) {
@@ -344,14 +345,26 @@ export class SceneView {
     }
   }
 
+  // The animation loop runs while the clock plays (a paused or hidden view asks for no frames);
+  // `#wake()` starts it again when the clock may have started.
+  #wake() {
+    if (this.ticking || !this.clock.playing || document.hidden) return;
+    this.ticking = true;
+    this.rafCount = 0;
+    this.rafSince = performance.now();
+    requestAnimationFrame(() => this.#tick());
+  }
+
   #tick() {
     const now = performance.now();
+    if (!this.clock.playing || document.hidden) { this.ticking = false; return; }
     this.#measureFrames(now);
-    const t = this.clock.now();
-    this.#showTime(t);
-    if (this.clock.playing && now - this.lastCursor > CURSOR_MS) {
+    if (now - this.lastCursor > CURSOR_MS) { // the readout and the cursor follow the clock 10 times a second
       this.lastCursor = now;
+      const t = this.clock.now();
+      this.#showTime(t);
       this.#drawCursor(t);
     }
+    requestAnimationFrame(() => this.#tick());
   }
 }
