@@ -313,6 +313,7 @@ export class PlotCards {
 
   #react(def, gd, data, ctx, all, layout, fitted, entries) {
     gd._ownRanges = {};
+    gd._inPlace = false;
     const pristine = JSON.parse(JSON.stringify(fitted)); // plotly writes its ranges into the layout
     Plotly.react(gd, all, fitted, plotConfig(def));
     // where the estimate of the legend's rows fell short, the measured legend sets the margin
@@ -324,6 +325,16 @@ export class PlotCards {
       pristine.margin.t = t;
     }
     untabModebar(gd);
+    if (!gd.__inPlaceHook) {
+      // values drawn in place (inplace.js) leave plotly's autorange extremes from an older drawing:
+      // an autoscale, a double click or a resize then draws the plot anew from the answers held
+      gd.__inPlaceHook = true;
+      gd.on("plotly_relayout", (ev) => {
+        if (gd._inPlace && ev && Object.keys(ev).some((k) => k === "autosize" || k.endsWith("autorange"))) {
+          this.draw(def, true);
+        }
+      });
+    }
     if (def.after) def.after(gd, data, ctx);
     this.shown.set(def.id, { traces: all, key: structureKey(all, pristine) });
   }

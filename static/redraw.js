@@ -3,6 +3,10 @@
 // compute and draw the whole figure again (defaults, axes, legend, every trace); here only the
 // traces whose values changed are handed to plotly, as a transition without a full redraw, and the
 // y axes are given new ranges only when the data leave the range shown or shrink well inside it.
+// When no axis needs a new range and the traces are plain lines, the new values are written
+// straight into plotly's SVG paths (inplace.js) and plotly is not called at all.
+
+import { drawInPlace } from "./inplace.js";
 
 // Per-point arrays: their values are compared one by one, not as part of the structure.
 const DATA_KEYS = new Set(["x", "y", "z", "customdata", "text", "hovertext"]);
@@ -95,6 +99,10 @@ export function moveTraces(gd, before, traces, layout) {
   gd._ownRanges = gd._ownRanges || {};
   const ranges = rangeUpdates(gd._fullLayout, gd.layout, traces, gd._ownRanges);
   if (ranges === null) return false;
+  if (!Object.keys(ranges).length && !moves.has(gd) && drawInPlace(gd, changed, traces)) {
+    gd._inPlace = true; // autorange extremes are plotly's, from an older drawing (see cards.js)
+    return Promise.resolve();
+  }
   for (const [name, { range }] of Object.entries(ranges)) gd._ownRanges[name] = range;
   const data = changed.map((i) => Object.fromEntries(MOVING.filter((k) => k in traces[i]).map((k) => [k, traces[i][k]])));
   const move = Plotly.animate(gd, { data, traces: changed, layout: ranges },
