@@ -134,9 +134,10 @@ export class Explorer {
     if (url !== window.location.pathname + window.location.search) window.history.replaceState(null, "", url);
   }
 
-  // The address follows the store at most every URL_MS during a drag (a history entry costs the
-  // page a same-document navigation, and the browser fetches the icon again); the first change
-  // after a pause, and the end of every update cycle, bring it up to date at once.
+  // The address follows the store at most every URL_MS while the setting keeps changing (a history
+  // entry costs the page a same-document navigation of a few milliseconds, and the browser fetches
+  // the icon again); the first change after a pause brings it up to date at once, and the newest
+  // setting is written at the latest URL_MS after the one before (`urlTimer` pending until then).
   #syncUrlSoon() {
     const wait = this.urlAt + URL_MS - performance.now();
     if (wait <= 0) { this.#flushUrl(); return; }
@@ -231,7 +232,7 @@ export class Explorer {
     if (!failures.length && this.state.key() === paramsKey) this.lastGood = state.params;
     this.#showFailures(failures);
     this.#markInvalid(state);
-    if (failures.length || this.urlTimer) this.#flushUrl();
+    if (failures.length) this.#flushUrl();
     this.#setDerived();
     const detail = { cycle, ms: performance.now() - t0, plots: plots.map((p) => p.id), ok: !failures.length,
                      params: paramsKey };
