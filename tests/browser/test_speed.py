@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import io
 
+import numpy as np
 import pytest
 
 from tests.browser.conftest import run
@@ -191,3 +192,92 @@ def test_decimation_keeps_each_columns_extremes_the_ends_and_the_gaps(page, serv
     assert out["short"] == [0, 1, 2]  # a series short enough already is kept whole
     assert out["picked"] == out["count"] and out["custom"]  # customdata picked with the points
     assert out["untouched"] == 10000  # markers are not cut
+
+
+# The torque plot's total-spindle-torque line and the band filled under it, as drawn in the SVG:
+# every point of the line's path and the area of the fill's polygon, both in data units (the
+# pixels converted back through the plot's axes); with plotly's records of the trace.
+DRAWN = """() => {
+  const gd = document.getElementById('plot-torque-time');
+  const k = gd._fullData.findIndex((t) => t.name === 'M_s(t)');
+  const fd = gd._fullData[k], xa = gd._fullLayout.xaxis, ya = gd._fullLayout.yaxis;
+  const points = (d) => d.replace(/Z/g, '').split(/(?=[ML])/).filter((s) => s.length > 1)
+    .map((s) => s.slice(1).split(',').map(Number)).map(([px, py]) => [xa.p2c(px), ya.p2c(py)]);
+  const area = (p) => { let a = 0; for (let i = 0; i < p.length; i++) { const [x1, y1] = p[i];
+    const [x2, y2] = p[(i + 1) % p.length]; a += x1 * y2 - x2 * y1; } return Math.abs(a) / 2; };
+  const line = gd.calcdata[k][0].node3.node().querySelector('.js-line').getAttribute('d');
+  const fill = fd._prevtrace._nextFill.node().getAttribute('d');
+  return { line: points(line), fillArea: area(points(fill)), yPerPx: 1 / Math.abs(ya._m), xPerPx: 1 / Math.abs(xa._m),
+           x: Array.from(gd.data[k].x), y: Array.from(gd.data[k].y), hover: gd.calcdata[k].map((p) => p.y),
+           range: ya.range.slice(), answer: window.cmpExplorer.app.cache.data('simulate').series.spindle_torque };
+}"""
+
+COUNT_PLOTLY = """() => {
+  window.__calls = {};
+  for (const name of ['react', 'newPlot', 'animate', 'update', 'restyle', 'relayout']) {
+    const orig = Plotly[name];
+    Plotly[name] = function (gd, ...rest) {
+      const id = (typeof gd === 'string' ? gd : gd.id) + ':' + name;
+      window.__calls[id] = (window.__calls[id] || 0) + 1;
+      return orig.call(this, gd, ...rest);
+    };
+  }
+}"""
+
+
+def _interp(line, x):
+    return np.interp(x, [p[0] for p in line], [p[1] for p in line])
+
+
+def test_a_small_step_is_drawn_into_plotlys_paths_and_matches_plotlys_own_drawing(explorer, page):
+    explorer.open()
+    slider = page.locator("#slider-process-pad_speed")
+    slider.focus()
+    page.keyboard.press("ArrowRight")  # a first step may set the axis ranges (an animated move)
+    explorer.settle()
+    page.evaluate(COUNT_PLOTLY)
+    page.keyboard.press("ArrowLeft")  # back: the values stay inside the ranges shown
+    explorer.settle()
+    calls = {k: v for k, v in page.evaluate("window.__calls").items() if k.startswith("plot-torque-time")}
+    assert calls == {}, calls  # plotly was not called: the step was written into its paths
+    drawn = page.evaluate(DRAWN)
+    # plotly's records follow: the trace's values are the server's answer, and hover reads them
+    assert drawn["y"] == drawn["answer"] and drawn["hover"] == drawn["answer"]
+    # the path passes through every value, to the 0.01 px the path is written with
+    xtol, tol = 0.02 * drawn["xPerPx"], 0.02 * drawn["yPerPx"]
+    assert len(drawn["line"]) == len(drawn["x"])
+    for (px, py), x, y in zip(drawn["line"], drawn["x"], drawn["y"]):
+        assert px == pytest.approx(x, abs=xtol) and py == pytest.approx(y, abs=tol)
+    # plotly's own drawing of the same answer (a full redraw) is the same line and the same band:
+    # within the 0.75 px its line simplification may leave out, and 0.5 % of the band's area
+    page.evaluate("() => { const c = window.cmpExplorer.app.cards;"
+                  " c.draw(c.plots.find((p) => p.id === 'torque-time'), true); }")
+    own = page.evaluate(DRAWN)
+    assert own["y"] == drawn["y"]
+    ys = _interp(own["line"], [p[0] for p in drawn["line"]])
+    assert max(abs(a - p[1]) for a, p in zip(ys, drawn["line"])) <= own["yPerPx"]
+    assert drawn["fillArea"] == pytest.approx(own["fillArea"], rel=5e-3)
+    assert drawn["fillArea"] > 0
+    page.problems.assert_none()
+
+
+def test_autoscale_after_steps_drawn_in_place_fits_the_new_values(explorer, page):
+    explorer.open()
+    slider = page.locator("#slider-process-pad_speed")
+    slider.focus()
+    for key in ("ArrowRight", "ArrowLeft", "ArrowLeft"):
+        page.keyboard.press(key)
+        explorer.settle()
+    assert page.evaluate("document.getElementById('plot-torque-time')._inPlace")
+    page.evaluate(COUNT_BUILDS)
+    # plotly's autoscale, as its modebar button does it: its extremes are from an older drawing, so
+    # the plot is drawn anew from the answer held, and the axis holds every value of it
+    page.evaluate("() => Plotly.relayout('plot-torque-time', { 'yaxis.autorange': true, 'yaxis2.autorange': true })")
+    explorer.wait_until("() => window.__builds['plot-torque-time'] >= 1")
+    explorer.wait_until("() => !document.getElementById('plot-torque-time')._inPlace")
+    shown = page.evaluate(TORQUE_SHOWN)
+    assert shown["current"] and shown["total"] == shown["answer"] and shown["inRange"]
+    drawn = page.evaluate(DRAWN)
+    lo, hi = drawn["range"]
+    assert lo <= min(drawn["answer"]) and max(drawn["answer"]) <= hi
+    page.problems.assert_none()
