@@ -6,6 +6,8 @@
 
 import { fmt } from "./format.js";
 import { FONT_FAMILY, PALETTE as C } from "./palette.js";
+import { moveMarksInPlace } from "./inplace.js";
+import { moveInPlace } from "./redraw.js";
 import { unitLabel } from "./units.js";
 
 function axisTitle(name, unit) {
@@ -213,6 +215,9 @@ function moveStribeckMarks(gd, data, ctx) {
     return;
   }
   const marks = stribeckMarks(f, ctx, ctx.conv(f.speed, ctx.unit("process.pad_speed")));
+  const traces = gd.data.map((t, i) => (i === 2 ? { ...t, y: f.linear } : t));
+  // the tangent and the marks written into plotly's drawing when the axes keep their ranges
+  if (moveInPlace(gd, traces, [2]) && moveMarksInPlace(gd, marks)) return;
   Plotly.update(gd, { y: [f.linear] }, marks, [2]);
 }
 

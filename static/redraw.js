@@ -99,10 +99,7 @@ export function moveTraces(gd, before, traces, layout) {
   gd._ownRanges = gd._ownRanges || {};
   const ranges = rangeUpdates(gd._fullLayout, gd.layout, traces, gd._ownRanges);
   if (ranges === null) return false;
-  if (!Object.keys(ranges).length && !moves.has(gd) && drawInPlace(gd, changed, traces)) {
-    gd._inPlace = true; // autorange extremes are plotly's, from an older drawing (see cards.js)
-    return Promise.resolve();
-  }
+  if (!Object.keys(ranges).length && inPlace(gd, changed, traces)) return Promise.resolve();
   for (const [name, { range }] of Object.entries(ranges)) gd._ownRanges[name] = range;
   const data = changed.map((i) => Object.fromEntries(MOVING.filter((k) => k in traces[i]).map((k) => [k, traces[i][k]])));
   const move = Plotly.animate(gd, { data, traces: changed, layout: ranges },
@@ -111,6 +108,20 @@ export function moveTraces(gd, before, traces, layout) {
     .finally(() => { if (moves.get(gd) === move) moves.delete(gd); });
   moves.set(gd, move);
   return move;
+}
+
+function inPlace(gd, changed, traces) {
+  if (moves.has(gd) || !drawInPlace(gd, changed, traces)) return false;
+  gd._inPlace = true; // autorange extremes are plotly's, from an older drawing (see cards.js)
+  return true;
+}
+
+// Draw the new values of `traces[i]`, i in `changed` (only y and customdata differ), straight into
+// the plot's paths (inplace.js) when no y axis needs a new range; returns whether it did.
+export function moveInPlace(gd, traces, changed) {
+  if (!gd._fullLayout) return false;
+  const ranges = rangeUpdates(gd._fullLayout, gd.layout, traces, gd._ownRanges || {});
+  return ranges !== null && !Object.keys(ranges).length && inPlace(gd, changed, traces);
 }
 
 // plot element -> the promise of the move plotly is drawing (its transition runs in the next frames)

@@ -10,6 +10,7 @@
 // main() (app.js) mounts it on the explorer: it follows the explorer's store (state.subscribe) and
 // its update cycles (explorer.onUpdated), and reads the torque plot's time axis.
 
+import { moveMarksInPlace } from "./inplace.js";
 import { PALETTE } from "./palette.js";
 import { afterMove, moving } from "./redraw.js";
 
@@ -318,7 +319,11 @@ export class SceneView {
     const shapes = gd.layout.shapes || [];
     const at = shapes.findIndex((s) => s.name === CURSOR_NAME);
     if (at >= 0) {
-      if (shapes[at].x0 !== t || shapes[at].x1 !== t) Plotly.relayout(gd, { [`shapes[${at}].x0`]: t, [`shapes[${at}].x1`]: t });
+      // moved in plotly's drawing (inplace.js): a relayout of a shape's x recomputes the whole plot
+      const moved = { shapes: shapes.map((s, i) => (i === at ? { ...s, x0: t, x1: t } : s)), annotations: gd.layout.annotations };
+      if ((shapes[at].x0 !== t || shapes[at].x1 !== t) && !moveMarksInPlace(gd, moved)) {
+        Plotly.relayout(gd, { [`shapes[${at}].x0`]: t, [`shapes[${at}].x1`]: t });
+      }
     } else {
       const cursor = { type: "line", name: CURSOR_NAME, xref: "x", yref: "paper", x0: t, x1: t, y0: 0, y1: 1,
                        line: { color: PALETTE.cursor, width: 1.5, dash: "dot" }, layer: "above" };

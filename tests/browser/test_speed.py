@@ -207,9 +207,11 @@ DRAWN = """() => {
     const [x2, y2] = p[(i + 1) % p.length]; a += x1 * y2 - x2 * y1; } return Math.abs(a) / 2; };
   const line = gd.calcdata[k][0].node3.node().querySelector('.js-line').getAttribute('d');
   const fill = fd._prevtrace._nextFill.node().getAttribute('d');
-  return { line: points(line), fillArea: area(points(fill)), yPerPx: 1 / Math.abs(ya._m), xPerPx: 1 / Math.abs(xa._m),
-           x: Array.from(gd.data[k].x), y: Array.from(gd.data[k].y), hover: gd.calcdata[k].map((p) => p.y),
-           range: ya.range.slice(), answer: window.cmpExplorer.app.cache.data('simulate').series.spindle_torque };
+  return { line: points(line), fillArea: area(points(fill)), yPerPx: 1 / Math.abs(ya._m),
+           xPerPx: 1 / Math.abs(xa._m), x: Array.from(gd.data[k].x), y: Array.from(gd.data[k].y),
+           below: Array.from(gd.data[fd._prevtrace.index].y), hover: gd.calcdata[k].map((p) => p.y),
+           range: ya.range.slice(),
+           answer: window.cmpExplorer.app.cache.data('simulate').series.spindle_torque };
 }"""
 
 COUNT_PLOTLY = """() => {
@@ -248,16 +250,19 @@ def test_a_small_step_is_drawn_into_plotlys_paths_and_matches_plotlys_own_drawin
     assert len(drawn["line"]) == len(drawn["x"])
     for (px, py), x, y in zip(drawn["line"], drawn["x"], drawn["y"]):
         assert px == pytest.approx(x, abs=xtol) and py == pytest.approx(y, abs=tol)
+    # the band between the line and the one below it: its polygon's area is the integral of their
+    # difference (trapezoids over the same times), to the path's rounding
+    band = abs(float(np.trapezoid(np.subtract(drawn["y"], drawn["below"]), drawn["x"])))
+    assert band > 0 and drawn["fillArea"] == pytest.approx(band, rel=1e-3)
     # plotly's own drawing of the same answer (a full redraw) is the same line and the same band:
-    # within the 0.75 px its line simplification may leave out, and 0.5 % of the band's area
+    # within the 0.75 px its line simplification may leave out (which also moves the band's area)
     page.evaluate("() => { const c = window.cmpExplorer.app.cards;"
                   " c.draw(c.plots.find((p) => p.id === 'torque-time'), true); }")
     own = page.evaluate(DRAWN)
     assert own["y"] == drawn["y"]
     ys = _interp(own["line"], [p[0] for p in drawn["line"]])
     assert max(abs(a - p[1]) for a, p in zip(ys, drawn["line"])) <= own["yPerPx"]
-    assert drawn["fillArea"] == pytest.approx(own["fillArea"], rel=5e-3)
-    assert drawn["fillArea"] > 0
+    assert own["fillArea"] == pytest.approx(band, rel=3e-2)
     page.problems.assert_none()
 
 
@@ -272,7 +277,8 @@ def test_autoscale_after_steps_drawn_in_place_fits_the_new_values(explorer, page
     page.evaluate(COUNT_BUILDS)
     # plotly's autoscale, as its modebar button does it: its extremes are from an older drawing, so
     # the plot is drawn anew from the answer held, and the axis holds every value of it
-    page.evaluate("() => Plotly.relayout('plot-torque-time', { 'yaxis.autorange': true, 'yaxis2.autorange': true })")
+    page.evaluate("() => Plotly.relayout('plot-torque-time',"
+                  " { 'yaxis.autorange': true, 'yaxis2.autorange': true })")
     explorer.wait_until("() => window.__builds['plot-torque-time'] >= 1")
     explorer.wait_until("() => !document.getElementById('plot-torque-time')._inPlace")
     shown = page.evaluate(TORQUE_SHOWN)
