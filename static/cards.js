@@ -260,7 +260,8 @@ export class PlotCards {
     const gd = el(`plot-${def.id}`);
     const data = Object.fromEntries(def.sources.map((s) => [s, cache.data(s)]));
     const errBox = el(`card-${def.id}`).querySelector(".plot-error");
-    const ctx = { ...this.context(), state, width: gd.clientWidth };
+    // `drawn`: the traces this plot shows (its renderer may keep their colour range, plots.js)
+    const ctx = { ...this.context(), state, width: gd.clientWidth, drawn: this.shown.get(def.id)?.traces ?? null };
     let pending = null;
     try {
       // cheap path: when what is expensive to draw (e.g. the E maps) is unchanged, move only the markers

@@ -1,99 +1,175 @@
-// Drawing a slider step's new y values straight into the SVG paths plotly made, when nothing else
-// about the plot changes: same traces, same x, the y axes keeping their ranges. Plotly.animate
-// would still run its defaults and calc passes over the whole figure, a transition frame and a
-// timer (about 20 ms a step for the torque plot); writing the `d` attribute of each line and of
-// the fills between lines costs about a millisecond, and the browser then paints one frame.
+// Drawing a slider step's new values straight into the SVG plotly made, when nothing else about the
+// plot changes: same traces, same styles, the axes keeping their ranges. Plotly.animate would still
+// run its defaults and calc passes over the whole figure, a transition frame and a timer (about
+// 20 ms a step for the torque plot), and a Plotly.react of a heatmap 50-100 ms; writing the `d`
+// attribute of each line and fill, the position of each marker and the pixels of a heatmap's image
+// costs about a millisecond, and the browser then paints one frame.
 //
-// Only the simplest traces take this path: scatter lines (linear segments, no markers, text or
-// error bars) over linear or log axes, filled to nothing or to the previous line (`tonexty`), with finite
-// values and one calcdata point per value. Anything else is left to plotly (returns false).
-// Plotly's own records are updated alongside (the traces' y and customdata, the calcdata points
+// Only the simplest traces take this path: scatter lines (linear segments, no text or error bars;
+// with gaps where nothing is filled), scatter markers of one size and angle, over linear or log
+// axes, filled to nothing or to the previous line (`tonexty`); heatmaps drawn pixel per brick
+// (`zsmooth: "fast"`) on a fixed colour range. The y values may change, and the x values and a
+// heatmap's z where the axis has a fixed range. Anything else is left to plotly (returns false).
+// Plotly's own records are updated alongside (the traces' values and customdata, the calcdata
 // read by hover), so hover shows the new values; what only a full pass recomputes (the autorange
-// extremes) is made right by a full drawing when the plot has been still a moment (cards.js).
+// extremes) is made right by a full drawing when the plot is autoscaled or resized (cards.js).
+
+import { paintHeatmap } from "./inplace_heatmap.js";
 
 const LINEAR_OR_LOG = new Set(["linear", "log"]);
 const finite = (v) => typeof v === "number" && Number.isFinite(v);
+const gap = (x, y) => !finite(x) || !finite(y);
 
 function plain(fd) {
-  return fd && fd.type === "scatter" && fd.visible === true && fd.mode === "lines"
-    && (fd.line?.shape ?? "linear") === "linear" && !fd.error_x?.visible && !fd.error_y?.visible
+  if (!fd || fd.type !== "scatter" || fd.visible !== true || fd.error_x?.visible || fd.error_y?.visible) return false;
+  if (fd.mode === "markers") {
+    const m = fd.marker || {};
+    return !Array.isArray(m.size) && !Array.isArray(m.angle) && !Array.isArray(m.symbol) && fd.fill === "none";
+  }
+  return fd.mode === "lines" && (fd.line?.shape ?? "linear") === "linear"
     && (fd.fill === "none" || fd.fill === "tonexty") && !fd._ownFill && !fd.stackgroup;
 }
 
-// The trace's line path in the plot area's pixels ("M x,y L x,y ..."), reversed when `rev`, or null
-// when a value is not finite.
+const px = (ax, v) => Math.round(ax.c2p(v) * 100) / 100;
+
+// The line path in the plot area's pixels ("M x,y L x,y ..."), reversed when `rev`, or null when a
+// value is not finite (e.g. a value <= 0 on a log axis).
 function path(x, y, xa, ya, rev) {
   const n = y.length, parts = new Array(n);
   for (let j = 0; j < n; j++) {
-    const xv = x[j], yv = y[j];
-    if (!finite(xv) || !finite(yv)) return null;
-    const px = Math.round(xa.c2p(xv) * 100) / 100, py = Math.round(ya.c2p(yv) * 100) / 100;
-    if (!Number.isFinite(px) || !Number.isFinite(py)) return null; // e.g. a value <= 0 on a log axis
-    parts[rev ? n - 1 - j : j] = `${px},${py}`;
+    if (gap(x[j], y[j])) return null;
+    const p = px(xa, x[j]), q = px(ya, y[j]);
+    if (!Number.isFinite(p) || !Number.isFinite(q)) return null;
+    parts[rev ? n - 1 - j : j] = `${p},${q}`;
   }
   return "M" + parts.join("L");
+}
+
+// The paths of a line broken at its gaps, one per run of two or more points (plotly draws one
+// `.js-line` each), or null when a run has a single point or a value has no pixel.
+function segments(x, y, xa, ya) {
+  const out = [];
+  let run = [];
+  const close = () => {
+    if (run.length === 1) return false;
+    if (run.length) out.push("M" + run.join("L"));
+    run = [];
+    return true;
+  };
+  for (let j = 0; j < y.length; j++) {
+    if (gap(x[j], y[j])) { if (!close()) return null; continue; }
+    const p = px(xa, x[j]), q = px(ya, y[j]);
+    if (!Number.isFinite(p) || !Number.isFinite(q)) return null;
+    run.push(`${p},${q}`);
+  }
+  return close() ? out : null;
 }
 
 // The fill element between `fd` and the line it fills to (plotly keeps it on the earlier trace).
 const fillOf = (fd) => (fd.fill === "tonexty" && fd._prevtrace ? fd._prevtrace._nextFill : null);
 const node = (sel) => (sel && typeof sel.node === "function" ? sel.node() : null);
+const axes = (fl, fd) => [fl[`xaxis${fd.xaxis.slice(1)}`], fl[`yaxis${fd.yaxis.slice(1)}`]];
 
-// Draw `traces[i]` for each index of `changed` (only their y and customdata differ from what plotly
-// drew) into the plot `gd`. Returns true when drawn, false (having changed nothing) otherwise.
+function sameArray(a, b) {
+  if (a === b) return true;
+  if (!a || !b || a.length !== b.length) return false;
+  for (let i = 0; i < a.length; i++) if (a[i] !== b[i] && !(gap(a[i], 0) && gap(b[i], 0))) return false;
+  return true;
+}
+
+// The new positions of a markers trace's points: [[element, transform]], or null.
+function markerMoves(fd, cd, t, xa, ya) {
+  const points = node(cd[0].node3)?.querySelectorAll("path.point");
+  if (!points || points.length !== t.y.length) return null;
+  const out = [];
+  for (let j = 0; j < t.y.length; j++) {
+    if (gap(t.x[j], t.y[j])) return null;
+    const p = px(xa, t.x[j]), q = px(ya, t.y[j]);
+    // plotly hides points outside the axes' ranges: those are its to draw
+    if (!(p >= 0 && p <= xa._length && q >= 0 && q <= ya._length)) return null;
+    out.push([points[j], `translate(${p},${q})`]);
+  }
+  return out;
+}
+
+// Draw `traces[i]` for each index of `changed` (only their x, y, z and customdata differ from what
+// plotly drew) into the plot `gd`. Returns true when drawn, false (having changed nothing) otherwise.
 export function drawInPlace(gd, changed, traces) {
   const full = gd._fullData, calc = gd.calcdata, fl = gd._fullLayout;
   if (!full || !calc || !fl || full.length !== traces.length) return false;
   const byIndex = new Map(full.map((fd) => [fd.index, fd]));
-  const ys = new Map(); // fullData trace -> its y values to draw (new or as drawn)
-  const work = [];
+  const vals = new Map(); // fullData trace -> its new [x, y] values (the others draw as drawn)
+  const work = [], writes = [];
   for (const i of changed) {
     const fd = byIndex.get(i), cd = calc[i], t = traces[i];
-    if (!plain(fd) || !cd || cd[0]?.trace !== fd || cd.length !== t.y.length) return false;
-    const xa = fl[`xaxis${fd.xaxis.slice(1)}`], ya = fl[`yaxis${fd.yaxis.slice(1)}`];
+    if (!fd || !cd || cd[0]?.trace !== fd) return false;
+    const [xa, ya] = axes(fl, fd);
     if (!xa || !ya || !LINEAR_OR_LOG.has(xa.type) || !LINEAR_OR_LOG.has(ya.type)) return false;
+    if (fd.type === "heatmap") {
+      const paint = paintHeatmap(fd, cd, t, xa, ya);
+      if (!paint) return false;
+      writes.push(paint);
+      continue;
+    }
+    const xMoves = !sameArray(t.x, fd.x);
+    if (!plain(fd) || cd.length !== t.y.length || !t.x || t.x.length !== t.y.length) return false;
+    if (xMoves && xa.autorange !== false) return false; // the x axis would follow the data
+    for (let j = 0; j < cd.length; j++) if (gap(cd[j].x, cd[j].y) !== gap(t.x[j], t.y[j])) return false;
+    if (fd.mode === "markers") {
+      const moves = markerMoves(fd, cd, t, xa, ya);
+      if (!moves) return false;
+      writes.push(() => { for (const [el, tr] of moves) el.setAttribute("transform", tr); });
+      work.push({ fd, cd, t });
+      continue;
+    }
     const lines = node(cd[0].node3)?.querySelectorAll(".js-line");
     const width = fd.line?.width ?? 2;
-    if (!lines || lines.length > 1 || (width > 0 && lines.length !== 1)) return false;
-    ys.set(fd, t.y);
-    work.push({ fd, cd, t, xa, ya, line: lines[0] || null });
+    if (!lines || (width > 0 && lines.length === 0)) return false;
+    vals.set(fd, [t.x, t.y]);
+    work.push({ fd, cd, t, xa, ya, lines, xMoves });
   }
   // every line a changed fill runs along: the changed traces and their neighbours in fill order
   const paths = new Map(), revs = new Map();
   const along = (fd, rev) => {
     const store = rev ? revs : paths;
     if (!store.has(fd)) {
-      const xa = fl[`xaxis${fd.xaxis.slice(1)}`], ya = fl[`yaxis${fd.yaxis.slice(1)}`];
-      store.set(fd, plain(fd) ? path(fd.x, ys.get(fd) ?? fd.y, xa, ya, rev) : null);
+      const [xa, ya] = axes(fl, fd);
+      const [x, y] = vals.get(fd) ?? [fd.x, fd.y];
+      store.set(fd, plain(fd) && fd.mode === "lines" ? path(x, y, xa, ya, rev) : null);
     }
     return store.get(fd);
   };
-  const fills = []; // [element, d]
   const fillBetween = (lower, upper) => { // `upper` fills down to `lower`
     const el = node(lower._nextFill);
     if (!el || upper._prevtrace !== lower || upper.fill !== "tonexty") return false;
     const a = along(upper, false), b = along(lower, true);
     if (!a || !b) return false;
-    fills.push([el, `${a}L${b.slice(1)}Z`]);
+    writes.push(() => el.setAttribute("d", `${a}L${b.slice(1)}Z`));
     return true;
   };
-  for (const { fd } of work) {
+  for (const { fd, xMoves, lines } of work) {
+    if (!lines) continue;
+    const filled = fillOf(fd) || (fd._nexttrace && !vals.has(fd._nexttrace));
+    if (filled && xMoves) return false; // a fill's other edge keeps the old x
     if (fillOf(fd) && !fillBetween(fd._prevtrace, fd)) return false;
-    if (fd._nexttrace && !ys.has(fd._nexttrace) && !fillBetween(fd, fd._nexttrace)) return false;
+    if (fd._nexttrace && !vals.has(fd._nexttrace) && !fillBetween(fd, fd._nexttrace)) return false;
   }
-  const lines = [];
   for (const w of work) {
-    if (!w.line) continue;
-    const d = along(w.fd, false);
-    if (!d) return false;
-    lines.push([w.line, d]);
+    if (!w.lines || !w.lines.length) continue;
+    const d = w.lines.length === 1 && !w.t.y.some((v, j) => gap(w.t.x[j], v))
+      ? [along(w.fd, false)] : segments(w.t.x, w.t.y, w.xa, w.ya);
+    if (!d || d.some((s) => !s) || d.length !== w.lines.length) return false;
+    writes.push(() => d.forEach((s, k) => w.lines[k].setAttribute("d", s)));
   }
   // all checks passed: write the drawing, then plotly's records
-  for (const [el, d] of lines) el.setAttribute("d", d);
-  for (const [el, d] of fills) el.setAttribute("d", d);
+  for (const write of writes) write();
   for (const { fd, cd, t } of work) {
-    for (let j = 0; j < cd.length; j++) cd[j].y = t.y[j];
+    for (let j = 0; j < cd.length; j++) {
+      if (!gap(t.x[j], t.y[j])) { cd[j].x = t.x[j]; cd[j].y = t.y[j]; }
+    }
+    fd.x = t.x;
     fd.y = t.y;
-    if (fd._input) fd._input.y = t.y;
+    if (fd._input) { fd._input.x = t.x; fd._input.y = t.y; }
     if ("customdata" in t) { fd.customdata = t.customdata; if (fd._input) fd._input.customdata = t.customdata; }
   }
   return true;

@@ -293,42 +293,62 @@ function renderStribeck(data, ctx) {
 }
 
 // ---------------------------------------------------------------- |v_r| field on the wafer
+// A colour range holding [lo, hi], its ends on a round step of about an eighth of the span; the
+// range `was` drawn is kept while it holds the data and they span at least half of it. Over small
+// slider steps the colour bar then stays (the heatmap is repainted in place, inplace_heatmap.js, and
+// the colours of nearby settings compare); it moves in round steps when the data leave it.
+export function colourRange(lo, hi, was = null) {
+  if (was && lo >= was[0] && hi <= was[1] && hi - lo >= 0.5 * (was[1] - was[0])) return was;
+  const span = hi - lo || Math.abs(hi) * 0.1 || 1;
+  const raw = span / 8, p = 10 ** Math.floor(Math.log10(raw));
+  const step = [1, 2, 2.5, 5, 10].map((m) => m * p).find((s) => s >= raw * (1 - 1e-9));
+  return [Math.floor(lo / step) * step, Math.ceil(hi / step) * step];
+}
+
+function finiteExtent(rows) {
+  let lo = Infinity, hi = -Infinity;
+  for (const row of rows) for (const v of row) if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  return hi >= lo ? [lo, hi] : [0, 1];
+}
+
 function renderField(data, ctx) {
   const k = data.kinematics;
   const lu = ctx.unit("wafer.radius"), vu = ctx.unit("process.pad_speed");
   const x = ctx.conv(k.x, lu), y = ctx.conv(k.y, lu);
   const z = k.speed.map((row) => ctx.conv(row, vu));
+  const was = ctx.drawn?.[0]?.type === "heatmap" ? [ctx.drawn[0].zmin, ctx.drawn[0].zmax] : null;
+  const [zmin, zmax] = colourRange(...finiteExtent(z), was);
   const R = ctx.conv(k.wafer_radius, lu);
-  const len = 0.085 * R;
+  const len = 0.085 * R, head = 0.4 * len, spread = Math.PI / 7;
   const ax = ctx.conv(k.arrows.x, lu), ay = ctx.conv(k.arrows.y, lu);
-  const lx = [], ly = [], hx = [], hy = [], ang = [];
+  // each arrow a shaft and an open head (the axes keep a 1:1 scale), one line trace with gaps
+  const lx = [], ly = [];
   k.arrows.traction_x.forEach((tx, i) => {
     const ty = k.arrows.traction_y[i];
     if (tx === null || ty === null) return;
-    const n = Math.hypot(tx, ty) || 1;
-    const dx = (tx / n) * len, dy = (ty / n) * len;
-    lx.push(ax[i] - dx / 2, ax[i] + dx / 2, null);
-    ly.push(ay[i] - dy / 2, ay[i] + dy / 2, null);
-    hx.push(ax[i] + dx / 2);
-    hy.push(ay[i] + dy / 2);
-    ang.push((Math.atan2(dx, dy) * 180) / Math.PI);
+    const a = Math.atan2(ty, tx);
+    const tipX = ax[i] + (Math.cos(a) * len) / 2, tipY = ay[i] + (Math.sin(a) * len) / 2;
+    const barb = (s) => [tipX - head * Math.cos(a + s * spread), tipY - head * Math.sin(a + s * spread)];
+    const [l, r] = [barb(1), barb(-1)];
+    lx.push(2 * ax[i] - tipX, tipX, null, l[0], tipX, r[0], null);
+    ly.push(2 * ay[i] - tipY, tipY, null, l[1], tipY, r[1], null);
   });
   const traces = [
-    { type: "heatmap", x, y, z, colorscale: "YlGnBu", reversescale: true, zsmooth: "fast", hoverongaps: false,
-      colorbar: { thickness: 10, title: { text: axisTitle("|v_r|", vu), side: "right" } },
+    { type: "heatmap", x, y, z, zmin, zmax, colorscale: "YlGnBu", reversescale: true, zsmooth: "fast",
+      hoverongaps: false, colorbar: { thickness: 10, title: { text: axisTitle("|v_r|", vu), side: "right" } },
       hovertemplate: `x %{x:.3g}, y %{y:.3g} ${unitLabel(lu)}<br>|v_r| %{z:.4g} ${unitLabel(vu)}<extra></extra>` },
     { type: "scatter", mode: "lines", x: lx, y: ly, line: { color: C.fast, width: 1.6 }, hoverinfo: "skip",
       name: "friction force on the wafer", showlegend: true },
-    { type: "scatter", mode: "markers", x: hx, y: hy, hoverinfo: "skip", showlegend: false,
-      marker: { symbol: "triangle-up", size: 7, angle: ang, color: C.fast } },
   ];
   if (k.stick_point) {
     traces.push({ type: "scatter", mode: "markers", x: [ctx.conv(k.stick_point[0], lu)], y: [ctx.conv(k.stick_point[1], lu)],
       name: "stick point r* = v_p/ω", marker: { symbol: "circle-open", size: 12, line: { width: 3, color: C.stick } } });
   }
+  // fixed ranges, the wafer and the arrows at its rim inside: the arrows then move in place
+  const range = [-1.06 * R, 1.06 * R];
   const layout = baseLayout(ctx, {
-    xaxis: axis(axisTitle("x (pad direction)", lu), { constrain: "domain" }),
-    yaxis: axis(axisTitle("y", lu), { scaleanchor: "x", scaleratio: 1, constrain: "domain" }),
+    xaxis: axis(axisTitle("x (pad direction)", lu), { constrain: "domain", range, autorange: false }),
+    yaxis: axis(axisTitle("y", lu), { scaleanchor: "x", scaleratio: 1, constrain: "domain", range, autorange: false }),
     shapes: [{ type: "circle", xref: "x", yref: "y", x0: -R, y0: -R, x1: R, y1: R, line: { color: C.ink, width: 1.5 } }],
     margin: { l: 62, r: 18, t: 32, b: 46 },
   });

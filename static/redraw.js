@@ -11,6 +11,7 @@ import { drawInPlace } from "./inplace.js";
 // Per-point arrays: their values are compared one by one, not as part of the structure.
 const DATA_KEYS = new Set(["x", "y", "z", "customdata", "text", "hovertext"]);
 const MOVING = ["y", "customdata"]; // what a move may change; any other difference redraws
+const IN_PLACE_ONLY = ["x", "z"]; // what may also change when the move is drawn in place (inplace.js)
 const PAD = 0.08; // a range set here leaves this fraction of the data span free on each side
 const SHRINK = 0.5; // the range is set again when the data span fewer than this fraction of it
 
@@ -82,24 +83,31 @@ export function rangeUpdates(fullLayout, layout, traces, ours) {
 
 // Move the plot `gd`, drawn from `before` (its traces and structure key), to `traces` and `layout`
 // without redrawing it. Returns a promise that resolves once plotly has drawn the move, or false
-// (having done nothing) when the structure, an x value or a value other than y and customdata
-// changed, when an axis is not linear, or when nothing is drawn yet.
+// (having done nothing) when the structure or a value other than y, customdata, x and z changed,
+// when x or z changed and the move cannot be drawn in place (inplace.js), when an axis is not
+// linear, or when nothing is drawn yet.
 export function moveTraces(gd, before, traces, layout) {
   if (!before || !gd._fullLayout || !gd._fullData || typeof Plotly.animate !== "function") return false;
   if (before.traces.length !== traces.length || before.key !== structureKey(traces, layout)) return false;
   const changed = [];
+  let onlyInPlace = false;
   for (let i = 0; i < traces.length; i++) {
     const a = before.traces[i], b = traces[i];
+    let moved = false;
     for (const k of DATA_KEYS) {
-      if (!MOVING.includes(k) && !sameValues(a[k], b[k])) return false;
+      if (sameValues(a[k], b[k])) continue;
+      if (!MOVING.includes(k) && !IN_PLACE_ONLY.includes(k)) return false;
+      moved = true;
+      onlyInPlace ||= IN_PLACE_ONLY.includes(k);
     }
-    if (MOVING.some((k) => !sameValues(a[k], b[k]))) changed.push(i);
+    if (moved) changed.push(i);
   }
   if (!changed.length) return Promise.resolve();
   gd._ownRanges = gd._ownRanges || {};
   const ranges = rangeUpdates(gd._fullLayout, gd.layout, traces, gd._ownRanges);
   if (ranges === null) return false;
   if (!Object.keys(ranges).length && inPlace(gd, changed, traces)) return Promise.resolve();
+  if (onlyInPlace) return false; // x or z moved: plotly draws it anew
   for (const [name, { range }] of Object.entries(ranges)) gd._ownRanges[name] = range;
   const data = changed.map((i) => Object.fromEntries(MOVING.filter((k) => k in traces[i]).map((k) => [k, traces[i][k]])));
   const move = Plotly.animate(gd, { data, traces: changed, layout: ranges },

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 
 import numpy as np
 import pytest
@@ -286,4 +287,117 @@ def test_autoscale_after_steps_drawn_in_place_fits_the_new_values(explorer, page
     drawn = page.evaluate(DRAWN)
     lo, hi = drawn["range"]
     assert lo <= min(drawn["answer"]) and max(drawn["answer"]) <= hi
+    page.problems.assert_none()
+
+
+# What the velocity-field plot shows: the heatmap image's pixels, the arrows' paths and the stick
+# point's position in the plot's pixels, against the values plotly holds and the page's answer.
+FIELD = """async () => {
+  const gd = document.getElementById('plot-velocity-field');
+  const fl = gd._fullLayout, xa = fl.xaxis, ya = fl.yaxis, heat = gd._fullData[0];
+  const image = gd.querySelector('.hm image');
+  const pixels = await new Promise((resolve, reject) => {
+    const im = new Image();
+    im.onload = () => {
+      const c = document.createElement('canvas');
+      c.width = im.width; c.height = im.height;
+      const g = c.getContext('2d');
+      g.drawImage(im, 0, 0);
+      const rgba = Array.from(g.getImageData(0, 0, im.width, im.height).data);
+      resolve({ w: im.width, h: im.height, rgba });
+    };
+    im.onerror = reject;
+    im.src = image.getAttribute('href');
+  });
+  const group = (i) => gd.calcdata[i][0].node3.node();
+  const arrows = gd.data.findIndex((t) => t.name === 'friction force on the wafer');
+  const stick = gd.data.findIndex((t) => t.name && t.name.includes('stick point'));
+  const si = window.cmpExplorer.app.cache.data('kinematics').speed;
+  const cd = gd.calcdata[0][0].z;
+  return {
+    pixels, box: ['x', 'y', 'width', 'height'].map((k) => Number(image.getAttribute(k))),
+    range: [heat.zmin, heat.zmax], zauto: heat.zauto, z: gd.data[0].z, si,
+    hoverZ: cd.map((row) => row.map((v) => (v === undefined ? null : v))),
+    paths: [...group(arrows).querySelectorAll('.js-line')].map((p) => p.getAttribute('d')),
+    arrows: gd.data[arrows].x.map((x, j) => (x === null ? null : [xa.c2p(x), ya.c2p(gd.data[arrows].y[j])])),
+    stick: stick < 0 ? null : {
+      at: [xa.c2p(gd.data[stick].x[0]), ya.c2p(gd.data[stick].y[0])],
+      transform: group(stick).querySelector('path.point').getAttribute('transform') },
+    rendered: Number(gd.dataset.rendered),
+  };
+}"""
+
+
+def _points(d):
+    return [[float(v) for v in p.split(",")] for p in re.findall(r"-?[\d.]+,-?[\d.]+", d)]
+
+
+def _check_field(shown):
+    # the heatmap holds the answer in display units (one factor for every cell) and hover reads it
+    z, si = np.array(shown["z"], dtype=float), np.array(shown["si"], dtype=float)
+    ok = np.isfinite(si)
+    assert (np.isfinite(z) == ok).all() and ok.sum() > 100
+    factor = z[ok] / si[ok]
+    assert factor == pytest.approx(np.full(factor.shape, factor[0]), rel=1e-9)
+    assert np.array(shown["hoverZ"], dtype=float)[ok] == pytest.approx(z[ok], rel=1e-12)
+    lo, hi = shown["range"]
+    assert not shown["zauto"] and lo <= z[ok].min() and z[ok].max() <= hi
+    # each run of arrow points between gaps is one path through those points' pixels (0.01 px)
+    runs, run = [], []
+    for p in shown["arrows"] + [None]:
+        if p is None:
+            if run:
+                runs.append(run)
+            run = []
+        else:
+            run.append(p)
+    assert len(runs) == len(shown["paths"]) > 20
+    for run, d in zip(runs, shown["paths"]):
+        assert np.array(_points(d)) == pytest.approx(np.array(run), abs=0.006)
+    if shown["stick"]:
+        tx, ty = map(float, re.findall(r"-?[\d.]+", shown["stick"]["transform"]))
+        assert [tx, ty] == pytest.approx(shown["stick"]["at"], abs=0.006)
+
+
+# the lesson's view, and a pad slower than the wafer edge (the preset's setting): a stick point
+@pytest.mark.parametrize("query", ["lesson=relative-velocity",
+                                   "process.pad_speed=0.254&process.carrier_speed=12.566370614359172"])
+def test_the_velocity_field_is_repainted_in_place_and_matches_plotlys_own_drawing(explorer, page, query):
+    explorer.open(query)
+    page.locator("#card-velocity-field").scroll_into_view_if_needed()
+    explorer.wait_until("() => Number(document.getElementById('plot-velocity-field').dataset.rendered) > 0")
+    # one slider position at a time, as an arrow key moves it (the lesson's view keeps the slider
+    # out of the keyboard's reach)
+    step = ("(d) => { const s = document.getElementById('slider-process-pad_speed');"
+            " s.value = String(Number(s.value) + d);"
+            " s.dispatchEvent(new Event('input', { bubbles: true })); }")
+    page.evaluate(step, 1)  # the first step may set a new colour range (drawn anew)
+    explorer.settle()
+    before = page.evaluate(FIELD)
+    page.evaluate(COUNT_PLOTLY)
+    for d in (1, 1, -1):
+        page.evaluate(step, d)
+        explorer.settle()
+    calls = {k: v for k, v in page.evaluate("window.__calls").items() if k.startswith("plot-velocity-field")}
+    assert calls == {}, calls  # plotly was not called: the steps were painted into its drawing
+    shown = page.evaluate(FIELD)
+    assert shown["range"] == before["range"]  # the colour range (and its bar) stayed
+    assert shown["z"] != before["z"] and shown["paths"] != before["paths"]
+    _check_field(shown)
+    if "carrier" in query:
+        assert shown["stick"] and shown["stick"]["at"] != before["stick"]["at"]
+    # plotly's own drawing of the same answer: the same pixels (to the rounding of a channel), the
+    # same image box, the same arrows and stick point
+    page.evaluate("() => { const c = window.cmpExplorer.app.cards;"
+                  " c.draw(c.plots.find((p) => p.id === 'velocity-field'), true); }")
+    own = page.evaluate(FIELD)
+    assert own["rendered"] > shown["rendered"] and own["range"] == shown["range"]
+    assert own["box"] == shown["box"] and own["pixels"]["w"] == shown["pixels"]["w"] > 10
+    diff = np.abs(np.subtract(own["pixels"]["rgba"], shown["pixels"]["rgba"]))
+    assert diff.max() <= 1, diff.max()
+    assert [len(_points(d)) for d in own["paths"]] == [len(_points(d)) for d in shown["paths"]]
+    assert np.concatenate([_points(d) for d in own["paths"]]) == pytest.approx(
+        np.concatenate([_points(d) for d in shown["paths"]]), abs=0.011)
+    if shown["stick"]:
+        assert own["stick"]["transform"] == shown["stick"]["transform"]
     page.problems.assert_none()

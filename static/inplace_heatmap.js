@@ -1,0 +1,75 @@
+// A heatmap's new z values painted into the image plotly drew for it (inplace.js), when only z
+// changed and the colour range is fixed (`zmin`/`zmax` given, so the colour bar stays as drawn):
+// plotly draws a heatmap with `zsmooth: "fast"` as an image of one pixel per brick, the browser
+// scaling it to the plot. The colours follow plotly's colour scale function: each channel linear
+// between the scale's stops over [zmin, zmax], clamped at the ends; a brick with no value is
+// transparent. Returns the function that writes the image and plotly's records, or null when this
+// heatmap is plotly's to draw.
+
+const finite = (v) => typeof v === "number" && Number.isFinite(v);
+const node = (sel) => (sel && typeof sel.node === "function" ? sel.node() : null);
+
+// "rgb(8,29,88)" / "rgba(8,29,88,0.5)" -> [r, g, b, a 0..255], or null
+function rgba(color) {
+  const m = /^rgba?\(([^)]+)\)$/.exec(String(color).replace(/\s+/g, ""));
+  if (!m) return null;
+  const v = m[1].split(",").map(Number);
+  if (v.length < 3 || v.some((c) => !Number.isFinite(c))) return null;
+  return [v[0], v[1], v[2], Math.round((v.length > 3 ? v[3] : 1) * 255)];
+}
+
+// The trace's colour scale as [[fraction, rgba]], reversed when plotly draws it reversed.
+function stops(fd) {
+  let scale = fd.colorscale;
+  if (!Array.isArray(scale) || scale.length < 2) return null;
+  if (fd.reversescale) scale = scale.map(([f, c]) => [1 - f, c]).reverse();
+  const out = scale.map(([f, c]) => [Number(f), rgba(c)]);
+  return out.every(([f, c]) => Number.isFinite(f) && c) ? out : null;
+}
+
+const ascending = (a) => a.every((v, i) => finite(v) && (i === 0 || v > a[i - 1]));
+
+export function paintHeatmap(fd, cd, t, xa, ya) {
+  const c0 = cd[0], z = t.z;
+  if (fd.zsmooth !== "fast" || fd.zauto !== false || !finite(fd.zmin) || !finite(fd.zmax) || fd.zmax <= fd.zmin) return null;
+  if (!Array.isArray(z) || !Array.isArray(c0.z) || z.length !== c0.z.length || !z.length) return null;
+  const m = z.length, n = z[0].length;
+  if (z.some((row) => !Array.isArray(row) || row.length !== n) || c0.z.some((row) => row.length !== n)) return null;
+  // one brick per x and y value, both ascending on axes that are not reversed: image row 0 is the top
+  if (!Array.isArray(t.x) || !Array.isArray(t.y) || t.x.length !== n || t.y.length !== m) return null;
+  if (!ascending(t.x) || !ascending(t.y) || fd.transpose || xa.range[0] > xa.range[1] || ya.range[0] > ya.range[1]) return null;
+  const image = node(c0.node3)?.querySelector("image");
+  const scale = stops(fd);
+  if (!image || !scale) return null;
+  const { zmin, zmax } = fd;
+  for (const row of z) for (const v of row) if (finite(v) && (v < zmin || v > zmax)) return null;
+  const canvas = document.createElement("canvas");
+  canvas.width = n;
+  canvas.height = m;
+  const context = canvas.getContext("2d");
+  const pixels = context.createImageData(n, m);
+  const px = pixels.data;
+  for (let j = 0; j < m; j++) {
+    const row = z[j], base = (m - 1 - j) * n;
+    for (let i = 0; i < n; i++) {
+      const v = row[i];
+      if (!finite(v)) continue; // transparent
+      const f = (v - zmin) / (zmax - zmin);
+      let k = 1;
+      while (k < scale.length - 1 && f > scale[k][0]) k++;
+      const [f0, a] = scale[k - 1], [f1, b] = scale[k];
+      const u = f1 > f0 ? Math.min(1, Math.max(0, (f - f0) / (f1 - f0))) : 1;
+      const o = (base + i) * 4;
+      for (let c = 0; c < 4; c++) px[o + c] = Math.round(a[c] + (b[c] - a[c]) * u);
+    }
+  }
+  context.putImageData(pixels, 0, 0);
+  const href = canvas.toDataURL("image/png");
+  const clean = z.map((row) => row.map((v) => (finite(v) ? v : undefined))); // plotly's calcdata for hover
+  return () => {
+    image.setAttribute("href", href);
+    c0.z = clean;
+    fd.z = t.z;
+    if (fd._input) fd._input.z = t.z;
+  };
+}
