@@ -71,7 +71,7 @@ export class PlotCards {
     this.front = front;
     this.drawn = new Map(); // plot id -> key of what it shows
     this.heavy = new Map(); // plot id -> what its full drawing depended on (see PLOTS[].heavy)
-    this.shown = new Map(); // plot id -> {traces, key}: what plotly was handed (see redraw.js)
+    this.shown = new Map(); // plot id -> {traces, layout, key}: what plotly was handed (see redraw.js)
     this.legendTop = new Map(); // plot id -> {entries, t}: the top margin [px] its legend needed
     // false: every drawing is a full Plotly.react (no moving of traces, no decimation); the page's
     // `?draw=full` measures against it
@@ -260,8 +260,8 @@ export class PlotCards {
     const gd = el(`plot-${def.id}`);
     const data = Object.fromEntries(def.sources.map((s) => [s, cache.data(s)]));
     const errBox = el(`card-${def.id}`).querySelector(".plot-error");
-    // `drawn`: the traces this plot shows (its renderer may keep their colour range, plots.js)
-    const ctx = { ...this.context(), state, width: gd.clientWidth, drawn: this.shown.get(def.id)?.traces ?? null };
+    // `drawn`: the figure this plot shows, {traces, layout} (its renderer may keep a range, plots.js)
+    const ctx = { ...this.context(), state, width: gd.clientWidth, drawn: this.shown.get(def.id) ?? null };
     let pending = null;
     try {
       // cheap path: when what is expensive to draw (e.g. the E maps) is unchanged, move only the markers
@@ -304,7 +304,7 @@ export class PlotCards {
     }
     const moved = this.fastDraw && !force ? moveTraces(gd, this.shown.get(def.id), all, fitted) : false;
     if (moved) {
-      this.shown.set(def.id, { traces: all, key: structureKey(all, fitted) });
+      this.shown.set(def.id, { traces: all, layout: fitted, key: structureKey(all, fitted) });
       return moved.then(() => { if (def.after) def.after(gd, data, ctx); });
     }
     // drawn anew once a move still being drawn is done (until then the next step draws anew too)
@@ -337,7 +337,7 @@ export class PlotCards {
       });
     }
     if (def.after) def.after(gd, data, ctx);
-    this.shown.set(def.id, { traces: all, key: structureKey(all, pristine) });
+    this.shown.set(def.id, { traces: all, layout: pristine, key: structureKey(all, pristine) });
   }
 
   drawAll() { for (const def of this.plots) this.draw(def, true); }

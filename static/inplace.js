@@ -114,7 +114,9 @@ export function drawInPlace(gd, changed, traces) {
     const xMoves = !sameArray(t.x, fd.x);
     if (!plain(fd) || cd.length !== t.y.length || !t.x || t.x.length !== t.y.length) return false;
     if (xMoves && xa.autorange !== false) return false; // the x axis would follow the data
-    for (let j = 0; j < cd.length; j++) if (gap(cd[j].x, cd[j].y) !== gap(t.x[j], t.y[j])) return false;
+    // a line may break at other points (as many runs of points: one path each), a fill or a marker not
+    const fixedGaps = fd.mode === "markers" || fd.fill !== "none" || fd._nexttrace;
+    if (fixedGaps) for (let j = 0; j < cd.length; j++) if (gap(cd[j].x, cd[j].y) !== gap(t.x[j], t.y[j])) return false;
     if (fd.mode === "markers") {
       const moves = markerMoves(fd, cd, t, xa, ya);
       if (!moves) return false;
@@ -164,8 +166,10 @@ export function drawInPlace(gd, changed, traces) {
   // all checks passed: write the drawing, then plotly's records
   for (const write of writes) write();
   for (const { fd, cd, t } of work) {
-    for (let j = 0; j < cd.length; j++) {
-      if (!gap(t.x[j], t.y[j])) { cd[j].x = t.x[j]; cd[j].y = t.y[j]; }
+    for (let j = 0; j < cd.length; j++) { // plotly's calcdata holds undefined at a gap
+      const none = gap(t.x[j], t.y[j]);
+      cd[j].x = none ? undefined : t.x[j];
+      cd[j].y = none ? undefined : t.y[j];
     }
     fd.x = t.x;
     fd.y = t.y;

@@ -293,21 +293,22 @@ function renderStribeck(data, ctx) {
 }
 
 // ---------------------------------------------------------------- |v_r| field on the wafer
-// A colour range holding [lo, hi], its ends on a round step of about an eighth of the span; the
-// range `was` drawn is kept while it holds the data and they span at least half of it. Over small
-// slider steps the colour bar then stays (the heatmap is repainted in place, inplace_heatmap.js, and
-// the colours of nearby settings compare); it moves in round steps when the data leave it.
-export function colourRange(lo, hi, was = null) {
-  if (was && lo >= was[0] && hi <= was[1] && hi - lo >= 0.5 * (was[1] - was[0])) return was;
+// A range holding [lo, hi] (a colour range, an axis range), its ends on a round step of about an
+// eighth of the span; the range `was` drawn is kept while it holds the data and they span at least
+// half of it. Over small slider steps a colour bar or an axis then stays (the plot is drawn in
+// place, inplace.js, and nearby settings compare); it moves in round steps when the data leave it.
+export function heldRange(lo, hi, was = null) {
+  if (Array.isArray(was) && lo >= was[0] && hi <= was[1] && hi - lo >= 0.5 * (was[1] - was[0])) return was;
   const span = hi - lo || Math.abs(hi) * 0.1 || 1;
   const raw = span / 8, p = 10 ** Math.floor(Math.log10(raw));
   const step = [1, 2, 2.5, 5, 10].map((m) => m * p).find((s) => s >= raw * (1 - 1e-9));
   return [Math.floor(lo / step) * step, Math.ceil(hi / step) * step];
 }
 
-function finiteExtent(rows) {
+// The extent [lo, hi] of the finite values in `arrays` ([0, 1] when there are none).
+function finiteExtent(arrays) {
   let lo = Infinity, hi = -Infinity;
-  for (const row of rows) for (const v of row) if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  for (const a of arrays) for (const v of a) if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
   return hi >= lo ? [lo, hi] : [0, 1];
 }
 
@@ -316,8 +317,8 @@ function renderField(data, ctx) {
   const lu = ctx.unit("wafer.radius"), vu = ctx.unit("process.pad_speed");
   const x = ctx.conv(k.x, lu), y = ctx.conv(k.y, lu);
   const z = k.speed.map((row) => ctx.conv(row, vu));
-  const was = ctx.drawn?.[0]?.type === "heatmap" ? [ctx.drawn[0].zmin, ctx.drawn[0].zmax] : null;
-  const [zmin, zmax] = colourRange(...finiteExtent(z), was);
+  const heat = ctx.drawn?.traces[0];
+  const [zmin, zmax] = heldRange(...finiteExtent(z), heat?.type === "heatmap" ? [heat.zmin, heat.zmax] : null);
   const R = ctx.conv(k.wafer_radius, lu);
   const len = 0.085 * R, head = 0.4 * len, spread = Math.PI / 7;
   const ax = ctx.conv(k.arrows.x, lu), ay = ctx.conv(k.arrows.y, lu);
@@ -385,15 +386,20 @@ function renderTrajectory(data, ctx) {
     traces.push({ type: "scatter", mode: "lines", x: ctx.conv(tr[kind].xi, lu), y: ctx.conv(tr[kind].y, lu), name,
       line: { color, width: kind === "linear" ? 2 : 1.5, dash }, xaxis: "x", yaxis: "y" });
   }
+  const belt = ctx.conv(c.belt_length, lu);
   if (tr.belt) {
     const [bx, by] = breakAtWraps(ctx.conv(tr.belt.xi, lu), ctx.conv(tr.belt.y, lu));
-    traces.push({ type: "scatter", mode: "lines", x: bx, y: by, name: `on the ${fmt(ctx.conv(c.belt_length, lu), 3)} ${unitLabel(lu)} belt`,
+    traces.push({ type: "scatter", mode: "lines", x: bx, y: by, name: `on the ${fmt(belt, 3)} ${unitLabel(lu)} belt`,
       line: { color: C.linear, width: 1.5 }, xaxis: "x2", yaxis: "y2" });
   }
+  // the range along the pad held over small steps of the pad speed (the lines then move in place)
+  const along = traces.filter((t) => t.xaxis === "x").map((t) => t.x);
+  const was = ctx.drawn?.layout?.xaxis;
+  const range = heldRange(...finiteExtent(along), was?.autorange === false ? was.range : null);
   const layout = baseLayout(ctx, {
-    xaxis: axis(axisTitle("along the pad ξ", lu), { domain: [0, 0.46] }),
+    xaxis: axis(axisTitle("along the pad ξ", lu), { domain: [0, 0.46], range, autorange: false }),
     yaxis: axis(axisTitle("across the pad y_c", lu)),
-    xaxis2: axis(axisTitle("along the belt ξ mod L", lu), { domain: [0.56, 1] }),
+    xaxis2: axis(axisTitle("along the belt ξ mod L", lu), { domain: [0.56, 1], range: [0, belt], autorange: false }),
     yaxis2: axis("", { anchor: "x2", matches: "y" }),
     annotations: [
       { text: "(a) infinite pad", x: 0.23, y: 1.0, xref: "paper", yref: "paper", showarrow: false, yanchor: "bottom" },

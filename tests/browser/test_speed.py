@@ -332,6 +332,21 @@ def _points(d):
     return [[float(v) for v in p.split(",")] for p in re.findall(r"-?[\d.]+,-?[\d.]+", d)]
 
 
+def _check_runs(paths, points):
+    """Each run of `points` ([x, y] in pixels, None at a gap) is one of `paths`, through those points."""
+    runs, run = [], []
+    for p in points + [None]:
+        if p is None:
+            if run:
+                runs.append(run)
+            run = []
+        else:
+            run.append(p)
+    assert len(runs) == len(paths)
+    for run, d in zip(runs, paths):
+        assert np.array(_points(d)) == pytest.approx(np.array(run), abs=0.006)
+
+
 def _check_field(shown):
     # the heatmap holds the answer in display units (one factor for every cell) and hover reads it
     z, si = np.array(shown["z"], dtype=float), np.array(shown["si"], dtype=float)
@@ -343,17 +358,8 @@ def _check_field(shown):
     lo, hi = shown["range"]
     assert not shown["zauto"] and lo <= z[ok].min() and z[ok].max() <= hi
     # each run of arrow points between gaps is one path through those points' pixels (0.01 px)
-    runs, run = [], []
-    for p in shown["arrows"] + [None]:
-        if p is None:
-            if run:
-                runs.append(run)
-            run = []
-        else:
-            run.append(p)
-    assert len(runs) == len(shown["paths"]) > 20
-    for run, d in zip(runs, shown["paths"]):
-        assert np.array(_points(d)) == pytest.approx(np.array(run), abs=0.006)
+    assert len(shown["paths"]) > 20
+    _check_runs(shown["paths"], shown["arrows"])
     if shown["stick"]:
         tx, ty = map(float, re.findall(r"-?[\d.]+", shown["stick"]["transform"]))
         assert [tx, ty] == pytest.approx(shown["stick"]["at"], abs=0.006)
@@ -400,4 +406,43 @@ def test_the_velocity_field_is_repainted_in_place_and_matches_plotlys_own_drawin
         np.concatenate([_points(d) for d in shown["paths"]]), abs=0.011)
     if shown["stick"]:
         assert own["stick"]["transform"] == shown["stick"]["transform"]
+    page.problems.assert_none()
+
+
+# The conditioner's path on the belt plot: per trace its line paths and its points in pixels, the
+# axis ranges, and the answer's path along the pad.
+TRAJECTORY = """() => {
+  const gd = document.getElementById('plot-trajectory'), fl = gd._fullLayout;
+  return gd.data.map((t, i) => {
+    const xa = fl['xaxis' + (t.xaxis || 'x').slice(1)], ya = fl['yaxis' + (t.yaxis || 'y').slice(1)];
+    const lines = gd.calcdata[i][0].node3.node().querySelectorAll('.js-line');
+    return { name: t.name, range: xa.range, x: t.x, paths: [...lines].map((p) => p.getAttribute('d')),
+             points: t.x.map((x, j) => (x === null ? null : [xa.c2p(x), ya.c2p(t.y[j])])) };
+  });
+}"""
+
+
+def test_the_conditioner_path_moves_in_place_on_a_held_axis_range(explorer, page):
+    explorer.open("lesson=conditioning")
+    page.locator("#card-trajectory").scroll_into_view_if_needed()
+    explorer.wait_until("() => Number(document.getElementById('plot-trajectory').dataset.rendered) > 0")
+    step = ("(d) => { const s = document.getElementById('slider-process-pad_speed');"
+            " s.value = String(Number(s.value) + d);"
+            " s.dispatchEvent(new Event('input', { bubbles: true })); }")
+    page.evaluate(step, 1)
+    explorer.settle()
+    before = page.evaluate(TRAJECTORY)
+    page.evaluate(COUNT_PLOTLY)
+    for d in (1, 1, -1):
+        page.evaluate(step, d)
+        explorer.settle()
+    calls = {k: v for k, v in page.evaluate("window.__calls").items() if k.startswith("plot-trajectory")}
+    assert calls == {}, calls
+    shown = page.evaluate(TRAJECTORY)
+    for was, now in zip(before, shown):
+        assert now["range"] == was["range"]  # held: the lines moved inside the axes drawn
+        assert now["x"] != was["x"]  # the path along the pad scales with the pad speed
+        xs = [v for v in now["x"] if v is not None]
+        assert now["range"][0] <= min(xs) and max(xs) <= now["range"][1]
+        _check_runs(now["paths"], now["points"])  # the belt's wraps may fall on other points
     page.problems.assert_none()
