@@ -109,6 +109,8 @@ export class StudiesPanel {
     this.offset = 0;
     this.total = 0;
     this.confirming = null; // id of the study whose deletion waits for its confirmation
+    this.listed = []; // the studies the list shows
+    this.listAsked = 0; // the number of the newest request for the list
     this.naming = null; // what the name form does: {action: "save-as"} or {action: "rename", id}
     for (const part of storeParts(explorer.state)) registerStatePart(part);
   }
@@ -177,8 +179,10 @@ export class StudiesPanel {
 
   // ----------------------------------------------------------------- the API
   async refresh() {
+    const asked = ++this.listAsked; // an older answer arriving later is not shown over a newer one
     try {
       const page = await requestJSON("GET", `/api/studies?limit=${PAGE}&offset=${this.offset}`);
+      if (asked !== this.listAsked) return undefined;
       if (!page.studies.length && page.total && this.offset) { // past the end (after a deletion)
         this.offset = Math.floor((page.total - 1) / PAGE) * PAGE;
         return this.refresh();
@@ -186,7 +190,7 @@ export class StudiesPanel {
       this.total = page.total;
       this.#showList(page.studies);
     } catch (err) {
-      this.#fail(err, "The list of studies could not be read");
+      if (asked === this.listAsked) this.#fail(err, "The list of studies could not be read");
     }
     return undefined;
   }
@@ -329,6 +333,7 @@ export class StudiesPanel {
   }
 
   #showList(studies) {
+    this.listed = studies;
     const list = this.#el("studies-list");
     list.replaceChildren();
     for (const s of studies) {
@@ -387,8 +392,9 @@ export class StudiesPanel {
     else if (action === "rename") this.#askName({ action: "rename", id }, name, `New name of “${name}”`);
     else if (action === "export") this.exportStudy(id, name);
     else if (action === "delete" || action === "cancel-delete") {
-      this.confirming = action === "delete" ? id : null;
-      this.refresh().then(() => { if (action === "cancel-delete") this.#focusItem(id, "delete"); });
+      this.confirming = action === "delete" ? id : null; // shown at once, from the list held
+      this.#showList(this.listed);
+      if (action === "cancel-delete") this.#focusItem(id, "delete");
     } else if (action === "confirm-delete") this.remove(id, name);
   }
 
