@@ -26,7 +26,7 @@ adds runs with the embedded 3D view (static/scene.js) left out.
 is not clearly faster than its own baseline: CPU per step <= 0.8x and step p95 <= 0.9x the
 ``?draw=full`` figures, >= 3 states/s in a drag, the last value drawn.
 
-Run: ``python bench/bench_browser.py [--n 30] [--quick] [--smoke] [--without-3d]``.
+Run: ``python bench/bench_browser.py [--n 30] [--quick] [--smoke] [--without-3d] [--only TEXT]``.
 """
 
 from __future__ import annotations
@@ -219,6 +219,8 @@ def main() -> int:
     ap.add_argument("--smoke", action="store_true",
                     help="CI: the default view at 1366 x 768 only, against bounds looser than the targets "
                          "and relative to the baseline of the same run (a busy machine slows both alike)")
+    ap.add_argument("--only", default="",
+                    help="only the scenarios whose name holds this text (e.g. \"1920x1080 lesson co\")")
     args = ap.parse_args()
     if args.smoke:
         args.quick, args.n = True, min(args.n, 15)
@@ -237,6 +239,7 @@ def main() -> int:
             runs = runs[:1]
         if args.without_3d:
             runs += [(v, s, True) for v in viewports for s in scenarios(lessons, True)[:1]]
+        runs = [r for r in runs if args.only in f"{r[0][0]}x{r[0][1]} {r[1][0]}"]
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
             for (w, h), (label, query, snaps), no_3d in runs:

@@ -46,7 +46,9 @@ export function paintHeatmap(fd, cd, t, xa, ya) {
   const canvas = document.createElement("canvas");
   canvas.width = n;
   canvas.height = m;
-  const context = canvas.getContext("2d");
+  // a canvas in memory, not on the GPU: reading it back (toDataURL) then waits for no GPU process, which
+  // a busy WebGL view (the 3D view, rendered in software) can hold up for seconds
+  const context = canvas.getContext("2d", { willReadFrequently: true });
   const pixels = context.createImageData(n, m);
   const px = pixels.data;
   for (let j = 0; j < m; j++) {
