@@ -74,7 +74,7 @@ def test_png_export_is_stamped_with_the_title_and_settings(explorer, page, artif
     plot = page.locator("#plot-stribeck").bounding_box()
     assert img.height > 2 * plot["height"] + 40  # scale 2, plus the band with the title and the settings
     band = img.crop((0, 0, img.width, 80))
-    assert min(band.getdata()) < 100  # dark text in the band
+    assert band.getextrema()[0] < 100  # dark text in the band
     page.problems.assert_none()
 
 
