@@ -63,9 +63,13 @@ RECORD = """async (ms) => {
 }"""
 
 
-def record(browser, url: str, viewport: tuple[int, int], ms: int, wait: int) -> tuple[dict, dict]:
+def record(browser, url: str, viewport: tuple[int, int], ms: int, wait: int,
+           no_3d: bool) -> tuple[dict, dict]:
     """The first drag after the page opened, and a second one a second later."""
     context = browser.new_context(viewport={"width": viewport[0], "height": viewport[1]})
+    if no_3d:
+        context.route("**/static/scene.js", lambda route: route.fulfill(
+            status=200, content_type="text/javascript", body="// 3D view left out\n"))
     page = context.new_page()
     page.goto(url)
     wait_ready(page)
@@ -129,6 +133,8 @@ def main() -> int:
     ap.add_argument("--height", type=int, default=768)
     ap.add_argument("--ms", type=int, default=2000, help="the drag's length [ms]")
     ap.add_argument("--wait", type=int, default=1000, help="from the page's first update to the drag [ms]")
+    ap.add_argument("--without-3d", action="store_true",
+                    help="with the embedded 3D view (static/scene.js) left out")
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -141,7 +147,7 @@ def main() -> int:
                 q = "&".join(x for x in (args.query, extra) if x)
                 url = f"http://127.0.0.1:{port}/" + (f"?{q}" if q else "")
                 runs[f"{name}, first drag"], runs[f"{name}, a second drag"] = record(
-                    browser, url, (args.width, args.height), args.ms, args.wait)
+                    browser, url, (args.width, args.height), args.ms, args.wait, args.without_3d)
             browser.close()
     finally:
         proc.terminate()
