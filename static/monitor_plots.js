@@ -13,8 +13,8 @@ const KIND_LABEL = {
 const KIND_COLOR = { friction_step: C.frictionStep, conditioner_fault: C.conditionerFault, sti_endpoint: C.stiEndpoint };
 
 export function renderAnalysis(d) {
-renderEvents(d);
-renderFit(d);
+  renderEvents(d);
+  renderFit(d);
   const font = { family: FONT_FAMILY, size: 12 };
   const base = (title, extra = {}) => ({
     margin: { l: 62, r: 16, t: 34, b: 44 }, font, paper_bgcolor: "#fff", plot_bgcolor: "#fff",
@@ -63,11 +63,15 @@ renderFit(d);
     { x: t, y: s.periodic_reference.map((v) => (v === null ? null : v * s.fault_ratio)), name: "fault level", type: "scatter", mode: "lines", line: { color: KIND_COLOR.conditioner_fault, width: 1, dash: "dot" }, yaxis: "y2" },
     { x: t, y: s.endpoint_rate, name: "c0 relative rate", type: "scatter", mode: "lines", line: { color: KIND_COLOR.sti_endpoint, width: 1 }, yaxis: "y3" },
   ];
+  // three stacked axes whose tick labels change width with their ranges: margins set, not automatic
+  // (plotly's automatic margins there redraw the plot several times over, about 300 ms)
+  const fixed = { automargin: false };
   Plotly.react("mon-plot-stats", stats, base("Detector statistics", {
-    xaxis: ax("time [s]", { anchor: "y3" }),
-    yaxis: ax("LLR", { type: "log", domain: [0.7, 1] }),
-    yaxis2: ax("c_d [-]", { domain: [0.36, 0.64], rangemode: "tozero" }),
-    yaxis3: ax("rate [1/s]", { domain: [0, 0.3] }), shapes,
+    margin: { l: 70, r: 16, t: 34, b: 44 },
+    xaxis: ax("time [s]", { anchor: "y3", ...fixed }),
+    yaxis: ax("LLR", { type: "log", domain: [0.7, 1], dtick: 1, ...fixed }), // a label a decade
+    yaxis2: ax("c_d [-]", { domain: [0.36, 0.64], rangemode: "tozero", ...fixed }),
+    yaxis3: ax("rate [1/s]", { domain: [0, 0.3], ...fixed }), shapes,
   }), cfg);
 
   // spectrum
