@@ -27,6 +27,8 @@ def runs(page) -> int:
 
 
 def test_synthesize_and_analyse_draws_the_plots_and_finds_the_events(explorer):
+    messages = []  # plotly's warnings too (e.g. "Too many auto-margin redraws": a plot drawn over and over)
+    explorer.page.on("console", lambda m: messages.append(m.text))
     page = open_monitor(explorer)
     # the run form offers what the server accepts (its schema), not bounds of its own
     props = SynthesisOptions.model_json_schema()["properties"]
@@ -47,6 +49,7 @@ def test_synthesize_and_analyse_draws_the_plots_and_finds_the_events(explorer):
     assert rows.count() == 2 and rows.nth(0).get_attribute("data-kind") == "friction_step"
     for plot in PLOTS:
         assert page.locator(f"#{plot} .main-svg").count() >= 1, plot
+    assert not [m for m in messages if "auto-margin" in m], messages
     shapes = page.evaluate("document.getElementById('mon-plot-estimate').layout.shapes.length")
     assert shapes >= 2 * 2 + 2  # alarm and onset of each event, and the true times
     # the band holds the estimate; c0 reads mu_c/theta = 0.35 before the step
