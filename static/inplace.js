@@ -180,41 +180,55 @@ export function drawInPlace(gd, changed, traces) {
 }
 
 // Move the shapes and annotations of the plot `gd` to where `marks` ({shapes, annotations}, the same
-// ones as drawn but for their x positions) puts them, in plotly's SVG: a relayout of a shape's or
-// an annotation's x recomputes the whole figure (its edit type includes calc). Only rects and
-// lines on the x axis spanning the plot's height (yref "paper") and annotations on the x axis; any
-// other difference returns false, having changed nothing.
+// ones as drawn but for their positions) puts them, in plotly's SVG: a relayout of a shape's or an
+// annotation's position recomputes the whole figure (its edit type includes calc). Rects and lines
+// and annotations placed on the paper or on a linear or log axis, a position on an axis inside its
+// range (plotly's autorange would otherwise grow to hold it); any other difference returns false,
+// having changed nothing.
+const SHAPE_AT = ["x0", "x1", "y0", "y1"], NOTE_AT = ["x", "y"];
+
 export function moveMarksInPlace(gd, marks) {
-  const fl = gd._fullLayout, layout = gd.layout;
-  if (!fl || !fl._size || !layout) return false;
+  const fl = gd._fullLayout, layout = gd.layout, s = fl?._size;
+  if (!fl || !s || !layout) return false;
+  // a position along x or y in the page's pixels, or NaN where this path cannot place it
+  // (an annotation's position on a log axis is given as its log10, a shape's as the value)
+  const at = (ref, v, letter, inRange = true, note = false) => {
+    if (!Number.isFinite(v)) return NaN;
+    if ((ref || "paper") === "paper") return letter === "x" ? s.l + s.w * v : s.t + s.h * (1 - v);
+    if (!new RegExp(`^${letter}\\d*$`).test(ref)) return NaN;
+    const ax = fl[`${letter}axis${ref.slice(1)}`];
+    if (!ax || !LINEAR_OR_LOG.has(ax.type)) return NaN;
+    const p = note ? ax.l2p(v) : ax.l2p(ax.d2l(v));
+    return !inRange || (p >= -0.5 && p <= ax._length + 0.5) ? ax._offset + p : NaN;
+  };
+  // an annotation's shift along x or y from where plotly drew it
+  const shift = (ref, v, drawn, letter) => (v === drawn ? 0 : at(ref, v, letter, true, true) - at(ref, drawn, letter, false, true));
   const writes = [];
-  const xPx = (xa, v) => xa._offset + xa.l2p(xa.d2l(v));
   for (const key of ["shapes", "annotations"]) {
     const was = layout[key] || [], now = marks[key] || [], full = fl[key] || [];
     if (was.length !== now.length || full.length !== now.length) return false;
+    const moving = key === "shapes" ? SHAPE_AT : NOTE_AT;
     for (let i = 0; i < now.length; i++) {
-      const moving = key === "shapes" ? ["x0", "x1"] : ["x"];
       const a = now[i], b = was[i];
       if (Object.keys(a).some((k) => !moving.includes(k) && JSON.stringify(a[k]) !== JSON.stringify(b[k]))) return false;
       if (moving.every((k) => a[k] === b[k])) continue;
-      const xa = fl[`xaxis${(a.xref || "x").slice(1)}`];
-      if (!xa || !/^x\d*$/.test(a.xref || "") || !LINEAR_OR_LOG.has(xa.type)) return false;
+      const moved = Object.fromEntries(moving.filter((k) => k in a).map((k) => [k, a[k]]));
       if (key === "shapes") {
         const el = gd.querySelector(`.shapelayer path[data-index="${i}"]`);
-        if (!el || a.yref !== "paper" || !["rect", "line"].includes(a.type)) return false;
-        const s = fl._size, yb = s.t + s.h * (1 - a.y0), yt = s.t + s.h * (1 - a.y1);
-        const x0 = xPx(xa, a.x0), x1 = xPx(xa, a.x1);
-        if (![x0, x1, yb, yt].every(Number.isFinite)) return false;
-        const d = a.type === "rect" ? `M${x0},${yb}H${x1}V${yt}H${x0}Z` : `M${x0},${yb}L${x1},${yt}`;
-        writes.push(() => { el.setAttribute("d", d); Object.assign(b, { x0: a.x0, x1: a.x1 }); Object.assign(full[i], { x0: a.x0, x1: a.x1 }); });
+        if (!el || !["rect", "line"].includes(a.type)) return false;
+        const [x0, x1] = [at(a.xref, a.x0, "x"), at(a.xref, a.x1, "x")];
+        const [y0, y1] = [at(a.yref, a.y0, "y"), at(a.yref, a.y1, "y")];
+        if (![x0, x1, y0, y1].every(Number.isFinite)) return false;
+        const d = a.type === "rect" ? `M${x0},${y0}H${x1}V${y1}H${x0}Z` : `M${x0},${y0}L${x1},${y1}`;
+        writes.push(() => { el.setAttribute("d", d); Object.assign(b, moved); Object.assign(full[i], moved); });
       } else {
         const el = gd.querySelector(`.annotation[data-index="${i}"]`);
-        if (!el || !Number.isFinite(a.x)) return false;
-        // moved by the offset from where plotly drew it (a new element: at the layout's x)
-        if (el.__drawnX === undefined) el.__drawnX = full[i].x;
-        const dx = xa.l2p(a.x) - xa.l2p(el.__drawnX);
-        if (!Number.isFinite(dx)) return false;
-        writes.push(() => { el.setAttribute("transform", `translate(${dx},0)`); b.x = a.x; full[i].x = a.x; });
+        if (!el) return false;
+        // moved by the offset from where plotly drew it (a new element: at the layout's position)
+        if (el.__drawnAt === undefined) el.__drawnAt = { x: full[i].x, y: full[i].y };
+        const dx = shift(a.xref, a.x, el.__drawnAt.x, "x"), dy = shift(a.yref, a.y, el.__drawnAt.y, "y");
+        if (!Number.isFinite(dx) || !Number.isFinite(dy)) return false;
+        writes.push(() => { el.setAttribute("transform", `translate(${dx},${dy})`); Object.assign(b, moved); Object.assign(full[i], moved); });
       }
     }
   }

@@ -284,7 +284,8 @@ function renderStribeck(data, ctx) {
       line: { color: C.linear, width: 1.3, dash: "dash" } },
   ];
   const layout = baseLayout(ctx, {
-    xaxis: axis(axisTitle("sliding speed |v_r|", vu), { type: "log", exponentformat: "power" }),
+    // the speeds drawn follow the Stribeck velocity: the axis holds its range over small steps
+    xaxis: axis(axisTitle("sliding speed |v_r|", vu), { type: "log", exponentformat: "power", ...heldAxis(ctx, "xaxis", [v], true) }),
     yaxis: axis("friction coefficient"),
     ...stribeckMarks(f, ctx, v),
     margin: { l: 62, r: 18, t: 40, b: 46 },
@@ -310,6 +311,15 @@ function finiteExtent(arrays) {
   let lo = Infinity, hi = -Infinity;
   for (const a of arrays) for (const v of a) if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
   return hi >= lo ? [lo, hi] : [0, 1];
+}
+
+// An axis over the values of `arrays` whose range is held over small steps (heldRange, from the
+// figure drawn): {range, autorange: false}; on a log axis the range is in decades (plotly's log10
+// units). Lines then move in place (inplace.js) as x changes.
+function heldAxis(ctx, name, arrays, log = false) {
+  const was = ctx.drawn?.layout?.[name];
+  const values = log ? arrays.map((a) => Array.from(a, (v) => (v > 0 ? Math.log10(v) : NaN))) : arrays;
+  return { range: heldRange(...finiteExtent(values), was?.autorange === false ? was.range : null), autorange: false };
 }
 
 function renderField(data, ctx) {
@@ -392,12 +402,10 @@ function renderTrajectory(data, ctx) {
     traces.push({ type: "scatter", mode: "lines", x: bx, y: by, name: `on the ${fmt(belt, 3)} ${unitLabel(lu)} belt`,
       line: { color: C.linear, width: 1.5 }, xaxis: "x2", yaxis: "y2" });
   }
-  // the range along the pad held over small steps of the pad speed (the lines then move in place)
-  const along = traces.filter((t) => t.xaxis === "x").map((t) => t.x);
-  const was = ctx.drawn?.layout?.xaxis;
-  const range = heldRange(...finiteExtent(along), was?.autorange === false ? was.range : null);
+  // the range along the pad held over small steps of the pad speed
+  const along = heldAxis(ctx, "xaxis", traces.filter((t) => t.xaxis === "x").map((t) => t.x));
   const layout = baseLayout(ctx, {
-    xaxis: axis(axisTitle("along the pad ξ", lu), { domain: [0, 0.46], range, autorange: false }),
+    xaxis: axis(axisTitle("along the pad ξ", lu), { domain: [0, 0.46], ...along }),
     yaxis: axis(axisTitle("across the pad y_c", lu)),
     xaxis2: axis(axisTitle("along the belt ξ mod L", lu), { domain: [0.56, 1], range: [0, belt], autorange: false }),
     yaxis2: axis("", { anchor: "x2", matches: "y" }),
@@ -419,7 +427,7 @@ function renderFactors(data, ctx) {
     { type: "scatter", mode: "lines", x: c.t, y: c.lambda_r, name: "λ_r (roller, unsigned)", line: { color: C.roller, width: 2 } },
   ];
   const layout = baseLayout(ctx, {
-    xaxis: axis("time t [s]"),
+    xaxis: axis("time t [s]", heldAxis(ctx, "xaxis", [c.t])), // the time grid follows the sweep period
     yaxis: axis("conditioning factor", { zeroline: true, zerolinecolor: C.zeroline }),
   });
   return { traces, layout: beltOnly(ctx, layout) };
@@ -466,7 +474,7 @@ function renderPattern(data, ctx) {
   shapes.push({ type: "line", xref: "paper", x0: 0, x1: 1, yref: "y", y0: hc, y1: hc,
     line: { color: C.spindle, width: 1, dash: "dot" } });
   const layout = baseLayout(ctx, {
-    xaxis: axis("time t [s]"),
+    xaxis: axis("time t [s]", heldAxis(ctx, "xaxis", [p.t])), // the time grid follows the endpoint
     yaxis: axis(axisTitle("step height", hu), { rangemode: "tozero" }),
     yaxis2: axis("pattern factor λ_p", { overlaying: "y", side: "right", rangemode: "tozero", showgrid: false }),
     shapes,

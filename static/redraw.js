@@ -6,7 +6,7 @@
 // When no axis needs a new range and the traces are plain lines, the new values are written
 // straight into plotly's SVG paths (inplace.js) and plotly is not called at all.
 
-import { drawInPlace } from "./inplace.js";
+import { drawInPlace, moveMarksInPlace } from "./inplace.js";
 
 // Per-point arrays: their values are compared one by one, not as part of the structure.
 const DATA_KEYS = new Set(["x", "y", "z", "customdata", "text", "hovertext"]);
@@ -17,9 +17,28 @@ const SHRINK = 0.5; // the range is set again when the data span fewer than this
 
 const isData = (v) => Array.isArray(v) || ArrayBuffer.isView(v);
 
-// The structure of a figure: traces and layout with every per-point array replaced by its length.
+// The positions of shapes and annotations, which a move may change too (drawn in place).
+const SHAPE_AT = ["x0", "x1", "y0", "y1"], NOTE_AT = ["x", "y"];
+const without = (o, keys) => Object.fromEntries(Object.entries(o).filter(([k]) => !keys.includes(k)));
+
+// The marks of a layout with their positions left out.
+function marksKey(layout) {
+  return { shapes: (layout.shapes || []).map((m) => without(m, SHAPE_AT)),
+           annotations: (layout.annotations || []).map((m) => without(m, NOTE_AT)) };
+}
+
+// The structure of a figure: traces and layout with every per-point array replaced by its length,
+// and the shapes and annotations without their positions.
 export function structureKey(traces, layout) {
-  return JSON.stringify([traces, layout], (k, v) => (DATA_KEYS.has(k) && isData(v) ? v.length : v));
+  const frame = { ...layout, ...marksKey(layout) };
+  return JSON.stringify([traces, frame], (k, v) => (DATA_KEYS.has(k) && isData(v) ? v.length : v));
+}
+
+// Whether a shape or an annotation of `layout` stands elsewhere than in `before`.
+function marksMoved(before, layout) {
+  const at = (l) => JSON.stringify([(l.shapes || []).map((m) => SHAPE_AT.map((k) => m[k])),
+                                    (l.annotations || []).map((m) => NOTE_AT.map((k) => m[k]))]);
+  return at(before) !== at(layout);
 }
 
 export function sameValues(a, b) {
@@ -102,12 +121,16 @@ export function moveTraces(gd, before, traces, layout) {
     }
     if (moved) changed.push(i);
   }
-  if (!changed.length) return Promise.resolve();
+  // a mark that moved is written into the drawing, or plotly draws the figure anew
+  const marks = before.layout && marksMoved(before.layout, layout);
+  if (!changed.length && !marks) return Promise.resolve();
   gd._ownRanges = gd._ownRanges || {};
   const ranges = rangeUpdates(gd._fullLayout, gd.layout, traces, gd._ownRanges);
   if (ranges === null) return false;
-  if (!Object.keys(ranges).length && inPlace(gd, changed, traces)) return Promise.resolve();
-  if (onlyInPlace) return false; // x or z moved: plotly draws it anew
+  if (!Object.keys(ranges).length && !moves.has(gd) && (!marks || moveMarksInPlace(gd, layout))) {
+    if (!changed.length || inPlace(gd, changed, traces)) return Promise.resolve();
+  }
+  if (onlyInPlace || marks) return false; // x, z or a mark moved: plotly draws the figure anew
   for (const [name, { range }] of Object.entries(ranges)) gd._ownRanges[name] = range;
   const data = changed.map((i) => Object.fromEntries(MOVING.filter((k) => k in traces[i]).map((k) => [k, traces[i][k]])));
   const move = Plotly.animate(gd, { data, traces: changed, layout: ranges },

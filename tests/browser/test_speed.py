@@ -328,6 +328,24 @@ FIELD = """async () => {
 }"""
 
 
+def _step(explorer, slider: str, d: int) -> None:
+    """Move a slider `d` positions, as arrow keys do (a lesson's view keeps the sliders out of the
+    keyboard's reach), and wait for the update."""
+    explorer.page.evaluate("([id, d]) => { const s = document.getElementById(id);"
+                           " s.value = String(Number(s.value) + d);"
+                           " s.dispatchEvent(new Event('input', { bubbles: true })); }", [slider, d])
+    explorer.settle()
+
+
+def _steps_in_place(explorer, slider: str, plot: str, deltas) -> None:
+    """Steps of a slider that the plot `plot` draws without calling plotly (written into its drawing)."""
+    explorer.page.evaluate(COUNT_PLOTLY)
+    for d in deltas:
+        _step(explorer, slider, d)
+    calls = {k: v for k, v in explorer.page.evaluate("window.__calls").items() if k.startswith(plot)}
+    assert calls == {}, calls
+
+
 def _points(d):
     return [[float(v) for v in p.split(",")] for p in re.findall(r"-?[\d.]+,-?[\d.]+", d)]
 
@@ -372,20 +390,10 @@ def test_the_velocity_field_is_repainted_in_place_and_matches_plotlys_own_drawin
     explorer.open(query)
     page.locator("#card-velocity-field").scroll_into_view_if_needed()
     explorer.wait_until("() => Number(document.getElementById('plot-velocity-field').dataset.rendered) > 0")
-    # one slider position at a time, as an arrow key moves it (the lesson's view keeps the slider
-    # out of the keyboard's reach)
-    step = ("(d) => { const s = document.getElementById('slider-process-pad_speed');"
-            " s.value = String(Number(s.value) + d);"
-            " s.dispatchEvent(new Event('input', { bubbles: true })); }")
-    page.evaluate(step, 1)  # the first step may set a new colour range (drawn anew)
-    explorer.settle()
+    _step(explorer, "slider-process-pad_speed", 1)  # the first step may set a new colour range (drawn anew)
     before = page.evaluate(FIELD)
-    page.evaluate(COUNT_PLOTLY)
-    for d in (1, 1, -1):
-        page.evaluate(step, d)
-        explorer.settle()
-    calls = {k: v for k, v in page.evaluate("window.__calls").items() if k.startswith("plot-velocity-field")}
-    assert calls == {}, calls  # plotly was not called: the steps were painted into its drawing
+    # plotly was not called: the steps were painted into its drawing
+    _steps_in_place(explorer, "slider-process-pad_speed", "plot-velocity-field", (1, 1, -1))
     shown = page.evaluate(FIELD)
     assert shown["range"] == before["range"]  # the colour range (and its bar) stayed
     assert shown["z"] != before["z"] and shown["paths"] != before["paths"]
@@ -426,18 +434,9 @@ def test_the_conditioner_path_moves_in_place_on_a_held_axis_range(explorer, page
     explorer.open("lesson=conditioning")
     page.locator("#card-trajectory").scroll_into_view_if_needed()
     explorer.wait_until("() => Number(document.getElementById('plot-trajectory').dataset.rendered) > 0")
-    step = ("(d) => { const s = document.getElementById('slider-process-pad_speed');"
-            " s.value = String(Number(s.value) + d);"
-            " s.dispatchEvent(new Event('input', { bubbles: true })); }")
-    page.evaluate(step, 1)
-    explorer.settle()
+    _step(explorer, "slider-process-pad_speed", 1)
     before = page.evaluate(TRAJECTORY)
-    page.evaluate(COUNT_PLOTLY)
-    for d in (1, 1, -1):
-        page.evaluate(step, d)
-        explorer.settle()
-    calls = {k: v for k, v in page.evaluate("window.__calls").items() if k.startswith("plot-trajectory")}
-    assert calls == {}, calls
+    _steps_in_place(explorer, "slider-process-pad_speed", "plot-trajectory", (1, 1, -1))
     shown = page.evaluate(TRAJECTORY)
     for was, now in zip(before, shown):
         assert now["range"] == was["range"]  # held: the lines moved inside the axes drawn
@@ -445,4 +444,67 @@ def test_the_conditioner_path_moves_in_place_on_a_held_axis_range(explorer, page
         xs = [v for v in now["x"] if v is not None]
         assert now["range"][0] <= min(xs) and max(xs) <= now["range"][1]
         _check_runs(now["paths"], now["points"])  # the belt's wraps may fall on other points
+    page.problems.assert_none()
+
+
+# The pattern plot's contact-height line and label: the line's path and the label's box in the page,
+# and where the line belongs (the contact height in the plot's pixels).
+CONTACT_MARK = """() => {
+  const gd = document.getElementById('plot-pattern'), fl = gd._fullLayout;
+  const line = gd.querySelector('.shapelayer path[data-index="0"]');
+  const label = gd.querySelector('.annotation[data-index="0"]').getBoundingClientRect();
+  const hc = gd.layout.shapes[0].y0;
+  return { d: line.getAttribute('d'), y: fl.yaxis._offset + fl.yaxis.l2p(hc), hc,
+           left: fl._size.l, right: fl._size.l + fl._size.w,
+           label: [label.left, label.top, label.right, label.bottom], rendered: Number(gd.dataset.rendered) };
+}"""
+
+
+def test_a_line_and_its_label_moved_by_a_step_are_moved_in_place_and_where_plotly_puts_them(explorer, page):
+    explorer.open("lesson=patterned-wafer")
+    page.locator("#card-pattern").scroll_into_view_if_needed()
+    explorer.wait_until("() => Number(document.getElementById('plot-pattern').dataset.rendered) > 0")
+    _step(explorer, "slider-pattern-contact_height", 1)
+    before = page.evaluate(CONTACT_MARK)
+    _steps_in_place(explorer, "slider-pattern-contact_height", "plot-pattern", (1, 1, -1))
+    shown = page.evaluate(CONTACT_MARK)
+    assert shown["hc"] != before["hc"]
+    (x0, y0), (x1, y1) = _points(shown["d"])
+    assert [x0, x1] == pytest.approx([shown["left"], shown["right"]], abs=0.01)
+    assert y0 == pytest.approx(shown["y"], abs=0.01) and y1 == pytest.approx(shown["y"], abs=0.01)
+    dy = shown["y"] - before["y"]
+    assert abs(dy) > 0.5 and shown["label"][1] - before["label"][1] == pytest.approx(dy, abs=0.5)
+    # plotly's own drawing of the same setting: the same line, the label in the same place (to a pixel)
+    page.evaluate("() => { const c = window.cmpExplorer.app.cards;"
+                  " c.draw(c.plots.find((p) => p.id === 'pattern'), true); }")
+    own = page.evaluate(CONTACT_MARK)
+    assert own["rendered"] > shown["rendered"]
+    assert np.array(_points(own["d"])) == pytest.approx(np.array(_points(shown["d"])), abs=0.01)
+    assert own["label"] == pytest.approx(shown["label"], abs=1)  # plotly places text on whole pixels
+    page.problems.assert_none()
+
+
+# The Stribeck curves on their log speed axis: per trace the line paths and the points in pixels.
+STRIBECK = """() => {
+  const gd = document.getElementById('plot-stribeck'), xa = gd._fullLayout.xaxis, ya = gd._fullLayout.yaxis;
+  return { range: xa.range, type: xa.type, x: gd.data[0].x, traces: gd.data.map((t, i) => ({
+    paths: [...gd.calcdata[i][0].node3.node().querySelectorAll('.js-line')].map((p) => p.getAttribute('d')),
+    points: t.x.map((x, j) => [xa.c2p(x), ya.c2p(t.y[j])]) })) };
+}"""
+
+
+def test_the_stribeck_curves_move_in_place_along_a_held_log_axis(explorer, page):
+    explorer.open("lesson=lugre-friction")
+    page.locator("#card-stribeck").scroll_into_view_if_needed()
+    explorer.wait_until("() => Number(document.getElementById('plot-stribeck').dataset.rendered) > 0")
+    _step(explorer, "slider-friction-stribeck_velocity", 1)
+    before = page.evaluate(STRIBECK)
+    # the speeds drawn follow the Stribeck velocity; the axis keeps its range in decades
+    _steps_in_place(explorer, "slider-friction-stribeck_velocity", "plot-stribeck", (1, 1, -1))
+    shown = page.evaluate(STRIBECK)
+    assert shown["type"] == "log" and shown["range"] == before["range"] and shown["x"] != before["x"]
+    lo, hi = np.log10(min(shown["x"])), np.log10(max(shown["x"]))
+    assert shown["range"][0] <= lo and hi <= shown["range"][1]
+    for t in shown["traces"]:
+        _check_runs(t["paths"], t["points"])
     page.problems.assert_none()
