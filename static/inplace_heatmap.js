@@ -9,9 +9,15 @@
 const finite = (v) => typeof v === "number" && Number.isFinite(v);
 const node = (sel) => (sel && typeof sel.node === "function" ? sel.node() : null);
 
-// "rgb(8,29,88)" / "rgba(8,29,88,0.5)" -> [r, g, b, a 0..255], or null
+// "rgb(8,29,88)" / "rgba(8,29,88,0.5)" / "#440154" / "#fff" -> [r, g, b, a 0..255], or null
 function rgba(color) {
-  const m = /^rgba?\(([^)]+)\)$/.exec(String(color).replace(/\s+/g, ""));
+  const text = String(color).replace(/\s+/g, "");
+  const hex = /^#([0-9a-f]{3}|[0-9a-f]{6})$/i.exec(text);
+  if (hex) {
+    const h = hex[1].length === 3 ? [...hex[1]].map((c) => c + c).join("") : hex[1];
+    return [0, 2, 4].map((i) => parseInt(h.slice(i, i + 2), 16)).concat(255);
+  }
+  const m = /^rgba?\(([^)]+)\)$/.exec(text);
   if (!m) return null;
   const v = m[1].split(",").map(Number);
   if (v.length < 3 || v.some((c) => !Number.isFinite(c))) return null;

@@ -155,8 +155,10 @@ function renderEMaps(data, ctx) {
   const xname = linear ? "pad speed v_p" : "sliding speed v′", yname = linear ? "carrier ω" : "relative spin |ω′|";
   const stacked = (ctx.width || 1000) < EMAP_STACK_WIDTH;
   // each colorbar sits right of its own map with its title on top, clear of the other map's axis
+  // (the colour ranges held over small steps: a step of the wafer radius repaints the maps in place)
   const heat = (z, xa, ya, title, bar) => ({
     type: "heatmap", x, y, z, xaxis: xa, yaxis: ya, colorscale: "Viridis", zsmooth: "fast",
+    ...heldColours(ctx, xa === "x" ? 0 : 1, z),
     colorbar: { thickness: 10, xanchor: "left", xpad: 4, ypad: 0, exponentformat: "e", title: { text: title, side: "top" },
                 ...bar },
     hovertemplate: `${xname} %{x:.4g} ${unitLabel(vu)}<br>${yname} %{y:.4g} ${unitLabel(wu)}<br>${title} %{z:.4g}<extra></extra>`,
@@ -322,13 +324,20 @@ function heldAxis(ctx, name, arrays, log = false) {
   return { range: heldRange(...finiteExtent(values), was?.autorange === false ? was.range : null), autorange: false };
 }
 
+// The colour range {zmin, zmax} of the heatmap `i` of a plot over the values `z`, held over small
+// steps (heldRange, from the figure drawn): the heatmap is then repainted in place (inplace_heatmap.js).
+function heldColours(ctx, i, z) {
+  const t = ctx.drawn?.traces[i];
+  const [zmin, zmax] = heldRange(...finiteExtent(z), t?.type === "heatmap" ? [t.zmin, t.zmax] : null);
+  return { zmin, zmax };
+}
+
 function renderField(data, ctx) {
   const k = data.kinematics;
   const lu = ctx.unit("wafer.radius"), vu = ctx.unit("process.pad_speed");
   const x = ctx.conv(k.x, lu), y = ctx.conv(k.y, lu);
   const z = k.speed.map((row) => ctx.conv(row, vu));
-  const heat = ctx.drawn?.traces[0];
-  const [zmin, zmax] = heldRange(...finiteExtent(z), heat?.type === "heatmap" ? [heat.zmin, heat.zmax] : null);
+  const { zmin, zmax } = heldColours(ctx, 0, z);
   const R = ctx.conv(k.wafer_radius, lu);
   const len = 0.085 * R, head = 0.4 * len, spread = Math.PI / 7;
   const ax = ctx.conv(k.arrows.x, lu), ay = ctx.conv(k.arrows.y, lu);

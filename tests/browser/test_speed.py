@@ -508,3 +508,54 @@ def test_the_stribeck_curves_move_in_place_along_a_held_log_axis(explorer, page)
     for t in shown["traces"]:
         _check_runs(t["paths"], t["points"])
     page.problems.assert_none()
+
+
+# Every heatmap of a plot: its image's pixels and box, its colour range.
+HEATMAPS = """async (id) => {
+  const gd = document.getElementById(id);
+  const read = (href) => new Promise((resolve, reject) => {
+    const im = new Image();
+    im.onload = () => {
+      const c = document.createElement('canvas');
+      c.width = im.width; c.height = im.height;
+      const g = c.getContext('2d');
+      g.drawImage(im, 0, 0);
+      resolve(Array.from(g.getImageData(0, 0, im.width, im.height).data));
+    };
+    im.onerror = reject;
+    im.src = href;
+  });
+  const out = [];
+  for (let i = 0; i < gd.data.length; i++) {
+    if (gd._fullData[i].type !== 'heatmap') continue;
+    const image = gd.calcdata[i][0].node3.node().querySelector('image');
+    out.push({ range: [gd._fullData[i].zmin, gd._fullData[i].zmax], z: gd.data[i].z,
+               box: ['x', 'y', 'width', 'height'].map((k) => Number(image.getAttribute(k))),
+               rgba: await read(image.getAttribute('href')) });
+  }
+  return { maps: out, rendered: Number(gd.dataset.rendered) };
+}"""
+
+
+def test_the_e_maps_are_repainted_in_place_on_a_viridis_scale_as_plotly_paints_them(explorer, page):
+    # the wafer radius changes both maps (E_s ~ R^3, E_r ~ R^2); their colour scale is given in hex
+    explorer.open()
+    explorer.wait_until("() => Number(document.getElementById('plot-e-maps').dataset.rendered) > 0")
+    _step(explorer, "slider-wafer-radius", 1)  # may set new colour ranges (drawn anew)
+    before = page.evaluate(HEATMAPS, "plot-e-maps")
+    _steps_in_place(explorer, "slider-wafer-radius", "plot-e-maps", (1, 1, -1))
+    shown = page.evaluate(HEATMAPS, "plot-e-maps")
+    assert len(shown["maps"]) == 2
+    for was, now in zip(before["maps"], shown["maps"]):
+        assert now["range"] == was["range"] and now["z"] != was["z"]
+        z = np.array(now["z"], dtype=float)
+        assert now["range"][0] <= np.nanmin(z) and np.nanmax(z) <= now["range"][1]
+    page.evaluate("() => { const c = window.cmpExplorer.app.cards;"
+                  " c.draw(c.plots.find((p) => p.id === 'e-maps'), true); }")
+    own = page.evaluate(HEATMAPS, "plot-e-maps")
+    assert own["rendered"] > shown["rendered"]
+    for mine, theirs in zip(shown["maps"], own["maps"]):
+        assert theirs["range"] == mine["range"] and theirs["box"] == mine["box"]
+        assert len(theirs["rgba"]) == len(mine["rgba"]) > 400
+        assert np.abs(np.subtract(theirs["rgba"], mine["rgba"])).max() <= 1
+    page.problems.assert_none()
