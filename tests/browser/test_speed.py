@@ -290,13 +290,8 @@ def test_autoscale_after_steps_drawn_in_place_fits_the_new_values(explorer, page
     page.problems.assert_none()
 
 
-# What the velocity-field plot shows: the heatmap image's pixels, the arrows' paths and the stick
-# point's position in the plot's pixels, against the values plotly holds and the page's answer.
-FIELD = """async () => {
-  const gd = document.getElementById('plot-velocity-field');
-  const fl = gd._fullLayout, xa = fl.xaxis, ya = fl.yaxis, heat = gd._fullData[0];
-  const image = gd.querySelector('.hm image');
-  const pixels = await new Promise((resolve, reject) => {
+# A page function's helper: the pixels of an image ({w, h, rgba}) from its address.
+READ_IMAGE = """const readImage = (href) => new Promise((resolve, reject) => {
     const im = new Image();
     im.onload = () => {
       const c = document.createElement('canvas');
@@ -307,8 +302,18 @@ FIELD = """async () => {
       resolve({ w: im.width, h: im.height, rgba });
     };
     im.onerror = reject;
-    im.src = image.getAttribute('href');
-  });
+    im.src = href;
+  });"""
+
+
+# What the velocity-field plot shows: the heatmap image's pixels, the arrows' paths and the stick
+# point's position in the plot's pixels, against the values plotly holds and the page's answer.
+FIELD = """async () => {
+  """ + READ_IMAGE + """
+  const gd = document.getElementById('plot-velocity-field');
+  const fl = gd._fullLayout, xa = fl.xaxis, ya = fl.yaxis, heat = gd._fullData[0];
+  const image = gd.querySelector('.hm image');
+  const pixels = await readImage(image.getAttribute('href'));
   const group = (i) => gd.calcdata[i][0].node3.node();
   const arrows = gd.data.findIndex((t) => t.name === 'friction force on the wafer');
   const stick = gd.data.findIndex((t) => t.name && t.name.includes('stick point'));
@@ -328,6 +333,13 @@ FIELD = """async () => {
 }"""
 
 
+def _open_plot(explorer, query: str, plot: str) -> None:
+    """Open the explorer with `query` and wait until the plot `plot` (an id without `plot-`) is drawn."""
+    explorer.open(query)
+    explorer.page.locator(f"#card-{plot}").scroll_into_view_if_needed()
+    explorer.wait_until(f"() => Number(document.getElementById('plot-{plot}').dataset.rendered) > 0")
+
+
 def _step(explorer, slider: str, d: int) -> None:
     """Move a slider `d` positions, as arrow keys do (a lesson's view keeps the sliders out of the
     keyboard's reach), and wait for the update."""
@@ -344,6 +356,15 @@ def _steps_in_place(explorer, slider: str, plot: str, deltas) -> None:
         _step(explorer, slider, d)
     calls = {k: v for k, v in explorer.page.evaluate("window.__calls").items() if k.startswith(plot)}
     assert calls == {}, calls
+
+
+def _moved_in_place(explorer, slider: str, plot: str, read: str):
+    """What `read` (a page function given the plot element's id) returns before and after three steps of
+    a slider drawn in place in the plot `plot` (after a first step, which may set new ranges)."""
+    _step(explorer, slider, 1)
+    before = explorer.page.evaluate(read, f"plot-{plot}")
+    _steps_in_place(explorer, slider, f"plot-{plot}", (1, 1, -1))
+    return before, explorer.page.evaluate(read, f"plot-{plot}")
 
 
 def _points(d):
@@ -387,14 +408,9 @@ def _check_field(shown):
 @pytest.mark.parametrize("query", ["lesson=relative-velocity",
                                    "process.pad_speed=0.254&process.carrier_speed=12.566370614359172"])
 def test_the_velocity_field_is_repainted_in_place_and_matches_plotlys_own_drawing(explorer, page, query):
-    explorer.open(query)
-    page.locator("#card-velocity-field").scroll_into_view_if_needed()
-    explorer.wait_until("() => Number(document.getElementById('plot-velocity-field').dataset.rendered) > 0")
-    _step(explorer, "slider-process-pad_speed", 1)  # the first step may set a new colour range (drawn anew)
-    before = page.evaluate(FIELD)
+    _open_plot(explorer, query, "velocity-field")
     # plotly was not called: the steps were painted into its drawing
-    _steps_in_place(explorer, "slider-process-pad_speed", "plot-velocity-field", (1, 1, -1))
-    shown = page.evaluate(FIELD)
+    before, shown = _moved_in_place(explorer, "slider-process-pad_speed", "velocity-field", FIELD)
     assert shown["range"] == before["range"]  # the colour range (and its bar) stayed
     assert shown["z"] != before["z"] and shown["paths"] != before["paths"]
     _check_field(shown)
@@ -431,13 +447,8 @@ TRAJECTORY = """() => {
 
 
 def test_the_conditioner_path_moves_in_place_on_a_held_axis_range(explorer, page):
-    explorer.open("lesson=conditioning")
-    page.locator("#card-trajectory").scroll_into_view_if_needed()
-    explorer.wait_until("() => Number(document.getElementById('plot-trajectory').dataset.rendered) > 0")
-    _step(explorer, "slider-process-pad_speed", 1)
-    before = page.evaluate(TRAJECTORY)
-    _steps_in_place(explorer, "slider-process-pad_speed", "plot-trajectory", (1, 1, -1))
-    shown = page.evaluate(TRAJECTORY)
+    _open_plot(explorer, "lesson=conditioning", "trajectory")
+    before, shown = _moved_in_place(explorer, "slider-process-pad_speed", "trajectory", TRAJECTORY)
     for was, now in zip(before, shown):
         assert now["range"] == was["range"]  # held: the lines moved inside the axes drawn
         assert now["x"] != was["x"]  # the path along the pad scales with the pad speed
@@ -461,13 +472,8 @@ CONTACT_MARK = """() => {
 
 
 def test_a_line_and_its_label_moved_by_a_step_are_moved_in_place_and_where_plotly_puts_them(explorer, page):
-    explorer.open("lesson=patterned-wafer")
-    page.locator("#card-pattern").scroll_into_view_if_needed()
-    explorer.wait_until("() => Number(document.getElementById('plot-pattern').dataset.rendered) > 0")
-    _step(explorer, "slider-pattern-contact_height", 1)
-    before = page.evaluate(CONTACT_MARK)
-    _steps_in_place(explorer, "slider-pattern-contact_height", "plot-pattern", (1, 1, -1))
-    shown = page.evaluate(CONTACT_MARK)
+    _open_plot(explorer, "lesson=patterned-wafer", "pattern")
+    before, shown = _moved_in_place(explorer, "slider-pattern-contact_height", "pattern", CONTACT_MARK)
     assert shown["hc"] != before["hc"]
     (x0, y0), (x1, y1) = _points(shown["d"])
     assert [x0, x1] == pytest.approx([shown["left"], shown["right"]], abs=0.01)
@@ -494,14 +500,9 @@ STRIBECK = """() => {
 
 
 def test_the_stribeck_curves_move_in_place_along_a_held_log_axis(explorer, page):
-    explorer.open("lesson=lugre-friction")
-    page.locator("#card-stribeck").scroll_into_view_if_needed()
-    explorer.wait_until("() => Number(document.getElementById('plot-stribeck').dataset.rendered) > 0")
-    _step(explorer, "slider-friction-stribeck_velocity", 1)
-    before = page.evaluate(STRIBECK)
+    _open_plot(explorer, "lesson=lugre-friction", "stribeck")
     # the speeds drawn follow the Stribeck velocity; the axis keeps its range in decades
-    _steps_in_place(explorer, "slider-friction-stribeck_velocity", "plot-stribeck", (1, 1, -1))
-    shown = page.evaluate(STRIBECK)
+    before, shown = _moved_in_place(explorer, "slider-friction-stribeck_velocity", "stribeck", STRIBECK)
     assert shown["type"] == "log" and shown["range"] == before["range"] and shown["x"] != before["x"]
     lo, hi = np.log10(min(shown["x"])), np.log10(max(shown["x"]))
     assert shown["range"][0] <= lo and hi <= shown["range"][1]
@@ -512,26 +513,15 @@ def test_the_stribeck_curves_move_in_place_along_a_held_log_axis(explorer, page)
 
 # Every heatmap of a plot: its image's pixels and box, its colour range.
 HEATMAPS = """async (id) => {
+  """ + READ_IMAGE + """
   const gd = document.getElementById(id);
-  const read = (href) => new Promise((resolve, reject) => {
-    const im = new Image();
-    im.onload = () => {
-      const c = document.createElement('canvas');
-      c.width = im.width; c.height = im.height;
-      const g = c.getContext('2d');
-      g.drawImage(im, 0, 0);
-      resolve(Array.from(g.getImageData(0, 0, im.width, im.height).data));
-    };
-    im.onerror = reject;
-    im.src = href;
-  });
   const out = [];
   for (let i = 0; i < gd.data.length; i++) {
     if (gd._fullData[i].type !== 'heatmap') continue;
     const image = gd.calcdata[i][0].node3.node().querySelector('image');
     out.push({ range: [gd._fullData[i].zmin, gd._fullData[i].zmax], z: gd.data[i].z,
                box: ['x', 'y', 'width', 'height'].map((k) => Number(image.getAttribute(k))),
-               rgba: await read(image.getAttribute('href')) });
+               rgba: (await readImage(image.getAttribute('href'))).rgba });
   }
   return { maps: out, rendered: Number(gd.dataset.rendered) };
 }"""
@@ -541,10 +531,7 @@ def test_the_e_maps_are_repainted_in_place_on_a_viridis_scale_as_plotly_paints_t
     # the wafer radius changes both maps (E_s ~ R^3, E_r ~ R^2); their colour scale is given in hex
     explorer.open()
     explorer.wait_until("() => Number(document.getElementById('plot-e-maps').dataset.rendered) > 0")
-    _step(explorer, "slider-wafer-radius", 1)  # may set new colour ranges (drawn anew)
-    before = page.evaluate(HEATMAPS, "plot-e-maps")
-    _steps_in_place(explorer, "slider-wafer-radius", "plot-e-maps", (1, 1, -1))
-    shown = page.evaluate(HEATMAPS, "plot-e-maps")
+    before, shown = _moved_in_place(explorer, "slider-wafer-radius", "e-maps", HEATMAPS)
     assert len(shown["maps"]) == 2
     for was, now in zip(before["maps"], shown["maps"]):
         assert now["range"] == was["range"] and now["z"] != was["z"]
