@@ -111,7 +111,8 @@ class Settings:
             raw = environ.get(f"CMP_EXPLORER_{f.name.upper()}")
             if raw is None:
                 continue
-            values[f.name] = _parse(f.name, raw, f.default)
+            default = f.default_factory() if f.default is dataclasses.MISSING else f.default
+            values[f.name] = _parse(f.name, raw, default)
         values.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**values)
 

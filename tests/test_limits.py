@@ -29,7 +29,7 @@ def only_error(r, status=422) -> dict:
     return item
 
 
-def test_limits_live_in_the_one_settings_object():
+def test_limits_live_in_the_one_settings_object(tmp_path):
     s = Settings()
     for name in ("max_grid_count", "max_simulation_steps", "max_duration", "max_series_points",
                  "max_recipe_steps", "max_body_bytes", "max_csv_bytes", "max_coverage_work",
@@ -37,6 +37,8 @@ def test_limits_live_in_the_one_settings_object():
         assert getattr(s, name) > 0
     e = Settings.from_env({"CMP_EXPLORER_MAX_BODY_BYTES": "1234", "CMP_EXPLORER_MAX_EXACT_SECONDS": "2.5"})
     assert e.max_body_bytes == 1234 and e.max_exact_seconds == 2.5
+    # a setting whose default is made when the settings are (the packaged UI's folder)
+    assert Settings.from_env({"CMP_EXPLORER_STATIC_DIR": str(tmp_path)}).static_dir == tmp_path
 
 
 # -- grid points -------------------------------------------------------------------
