@@ -59,10 +59,22 @@ export function settingsText(state, units, front) {
   return parts.join(" · ");
 }
 
+// The figure of a plot as it is on screen: its data and layout with every axis at the range shown.
+// Plotly draws an image anew from the figure, and an axis drawn in place (inplace.js) or kept by a
+// move (redraw.js) would otherwise take the range plotly's autorange gives the data now.
+export function shownFigure(gd) {
+  const layout = { ...gd.layout };
+  for (const [name, ax] of Object.entries(gd._fullLayout || {})) {
+    if (!/^[xy]axis\d*$/.test(name) || !Array.isArray(ax?.range)) continue;
+    layout[name] = { ...(gd.layout[name] || {}), range: ax.range.slice(), autorange: false };
+  }
+  return { data: gd.data, layout };
+}
+
 // PNG of a plot with its title and the settings written above it (a picture that says what it shows).
 export async function exportPng(def, gd, stamp) {
   const scale = 2, width = gd.clientWidth, height = gd.clientHeight, band = 46;
-  const url = await Plotly.toImage(gd, { format: "png", width, height, scale });
+  const url = await Plotly.toImage(shownFigure(gd), { format: "png", width, height, scale });
   const img = new Image();
   await new Promise((resolve, reject) => { img.onload = resolve; img.onerror = reject; img.src = url; });
   const canvas = document.createElement("canvas");
@@ -84,5 +96,6 @@ export async function exportPng(def, gd, stamp) {
 }
 
 export function exportSvg(def, gd) {
-  return Plotly.downloadImage(gd, { format: "svg", filename: def.id, width: gd.clientWidth, height: gd.clientHeight });
+  return Plotly.downloadImage(shownFigure(gd), { format: "svg", filename: def.id, width: gd.clientWidth,
+                                                  height: gd.clientHeight });
 }

@@ -23,8 +23,10 @@ const gap = (x, y) => !finite(x) || !finite(y);
 function plain(fd) {
   if (!fd || fd.type !== "scatter" || fd.visible !== true || fd.error_x?.visible || fd.error_y?.visible) return false;
   if (fd.mode === "markers") {
+    // (a point plotly hid outside the axes or turned toward its neighbour is plotly's to draw)
     const m = fd.marker || {};
-    return !Array.isArray(m.size) && !Array.isArray(m.angle) && !Array.isArray(m.symbol) && fd.fill === "none";
+    return !Array.isArray(m.size) && !Array.isArray(m.angle) && !Array.isArray(m.symbol) && fd.fill === "none"
+      && fd.cliponaxis !== false && (m.angleref ?? "up") === "up";
   }
   return fd.mode === "lines" && (fd.line?.shape ?? "linear") === "linear"
     && (fd.fill === "none" || fd.fill === "tonexty") && !fd._ownFill && !fd.stackgroup;
@@ -202,7 +204,8 @@ export function moveMarksInPlace(gd, marks) {
     return !inRange || (p >= -0.5 && p <= ax._length + 0.5) ? ax._offset + p : NaN;
   };
   // an annotation's shift along x or y from where plotly drew it
-  const shift = (ref, v, drawn, letter) => (v === drawn ? 0 : at(ref, v, letter, true, true) - at(ref, drawn, letter, false, true));
+  // (plotly leaves an annotation it drew outside the axis range blank: both ends inside)
+  const shift = (ref, v, drawn, letter) => (v === drawn ? 0 : at(ref, v, letter, true, true) - at(ref, drawn, letter, true, true));
   const writes = [];
   for (const key of ["shapes", "annotations"]) {
     const was = layout[key] || [], now = marks[key] || [], full = fl[key] || [];

@@ -305,7 +305,9 @@ export function heldRange(lo, hi, was = null) {
   const span = hi - lo || Math.abs(hi) * 0.1 || 1;
   const raw = span / 8, p = 10 ** Math.floor(Math.log10(raw));
   const step = [1, 2, 2.5, 5, 10].map((m) => m * p).find((s) => s >= raw * (1 - 1e-9));
-  return [Math.floor(lo / step) * step, Math.ceil(hi / step) * step];
+  // (the rounded ends may miss the data by a rounding error: then the data's own end)
+  const a = Math.min(lo, Math.floor(lo / step) * step), b = Math.max(hi, Math.ceil(hi / step) * step);
+  return b > a ? [a, b] : [a - step, b + step];
 }
 
 // The extent [lo, hi] of the finite values in `arrays` ([0, 1] when there are none).

@@ -89,13 +89,14 @@ export function rangeUpdates(fullLayout, layout, traces, ours) {
     if (userFixed) continue;
     const ext = extent(arrays, ax.rangemode === "tozero");
     if (!ext) continue;
-    const [r0, r1] = ax.range[0] <= ax.range[1] ? ax.range : [ax.range[1], ax.range[0]];
+    const reversed = ax.range[0] > ax.range[1];
+    const [r0, r1] = reversed ? [ax.range[1], ax.range[0]] : ax.range;
     const [d0, d1] = ext;
     if (d0 >= r0 && d1 <= r1 && (d1 - d0) >= SHRINK * (r1 - r0)) continue;
     const span = d1 - d0 || Math.abs(d1) * 0.1 || 1;
     let lo = d0 - PAD * span, hi = d1 + PAD * span;
     if (ax.rangemode === "tozero" && d0 >= 0) lo = 0;
-    out[name] = { range: [lo, hi] };
+    out[name] = { range: reversed ? [hi, lo] : [lo, hi] }; // an axis drawn reversed stays reversed
   }
   return out;
 }

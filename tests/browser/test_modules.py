@@ -326,3 +326,38 @@ def test_sweep_grid_and_tornado_order(blank, server_url):
     assert bars[0]["path"] == "wafer.radius" and bars[0]["symbol"] == "R"
     assert "process.carrier_speed" not in [b["path"] for b in bars]  # elasticity 0: no bar
     assert all(b["reason"] == out["answer"]["reasons"]["roller_ripple"][b["path"]] for b in bars)
+
+
+def test_held_ranges_hold_the_data_and_stay_over_small_steps(blank):
+    out = run(blank, """
+      const { heldRange } = await import('/static/plots.js');
+      const { rangeUpdates } = await import('/static/redraw.js');
+      const cases = [[0.85, 1.2375], [3.4, 4.25], [138.1, 261.8], [0, 0.00698], [-2.5e-7, 3e-7], [1, 1],
+                     [0, 0], [-5, -5], [12.3456, 12.3457]];
+      const fresh = cases.map(([lo, hi]) => [lo, hi, heldRange(lo, hi)]);
+      let misses = 0; // round decimal ends, as unit conversions make them
+      for (let i = 0; i < 20000; i++) {
+        const lo = Math.round(Math.random() * 1e4) / 100, hi = lo + Math.round(Math.random() * 1e4) / 1000;
+        const [a, b] = heldRange(lo, hi);
+        if (!(a <= lo && hi <= b && b > a)) misses++;
+      }
+      // an axis plotly draws reversed: a new range keeps it reversed
+      const reversed = rangeUpdates({ yaxis: { type: 'linear', range: [10, 0] } },
+                                    { yaxis: { autorange: 'reversed' } }, [{ y: [20, 30] }], {});
+      return { fresh, misses, reversed,
+               kept: heldRange(150, 250, [120, 280]), left: heldRange(100, 250, [120, 280]),
+               shrunk: heldRange(200, 240, [120, 280]) };
+    """)
+    for lo, hi, (a, b) in out["fresh"]:
+        assert a <= lo and hi <= b and b > a, (lo, hi, a, b)
+        span = (hi - lo) or abs(hi) * 0.1 or 1  # a point: a tenth of its value, or 1
+        assert b - a <= 2 * span  # not much wider than the data
+    assert out["fresh"][2][2] == pytest.approx([120, 280])  # ends on a round step of about span/8
+    assert out["misses"] == 0
+    assert out["kept"] == [120, 280]  # the drawn range holds the data and they span half of it
+    lo, hi = out["left"]
+    assert lo <= 100 and hi >= 250 and [lo, hi] != [120, 280]
+    lo, hi = out["shrunk"]
+    assert 200 >= lo > 120 and 240 <= hi < 280
+    lo, hi = out["reversed"]["yaxis"]["range"]
+    assert lo > hi and hi <= 20 and lo >= 30

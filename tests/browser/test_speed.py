@@ -546,3 +546,90 @@ def test_the_e_maps_are_repainted_in_place_on_a_viridis_scale_as_plotly_paints_t
         assert len(theirs["rgba"]) == len(mine["rgba"]) > 400
         assert np.abs(np.subtract(theirs["rgba"], mine["rgba"])).max() <= 1
     page.problems.assert_none()
+
+
+# The y tick labels of the torque plot and where they stand, on screen and in the SVG the exports draw.
+EXPORTED_TICKS = """async () => {
+  const { shownFigure } = await import('/static/exports.js');
+  const gd = document.getElementById('plot-torque-time');
+  const ticks = (root) => [...root.querySelectorAll('.ytick text')]
+    .map((t) => [t.textContent, t.getAttribute('transform')]);
+  const size = { width: gd.clientWidth, height: gd.clientHeight };
+  const url = await Plotly.toImage(shownFigure(gd), { format: 'svg', ...size });
+  const svg = decodeURIComponent(url.slice(url.indexOf(',') + 1));
+  const doc = new DOMParser().parseFromString(svg, 'image/svg+xml');
+  return { screen: ticks(gd), exported: ticks(doc) };
+}"""
+
+
+def test_an_export_after_steps_drawn_in_place_shows_the_axes_as_on_screen(explorer, page):
+    explorer.open()
+    for d in (1, -1, -1, -1, -1):  # the axis keeps its range over steps drawn in place
+        _step(explorer, "slider-process-pad_speed", d)
+    assert page.evaluate("document.getElementById('plot-torque-time')._inPlace")
+    shown = page.evaluate(EXPORTED_TICKS)
+    assert shown["screen"] and shown["exported"] == shown["screen"]
+    page.problems.assert_none()
+
+
+# Small plotly figures drawn in the explorer's page, each then changed in a way only plotly can draw
+# right (drawInPlace / moveMarksInPlace must refuse: false, nothing written) or in a way the in-place
+# path draws (true): the checks that send a step back to plotly.
+REFUSALS = """async () => {
+  const { drawInPlace, moveMarksInPlace } = await import('/static/inplace.js');
+  const plot = async (data, layout) => {
+    const gd = document.createElement('div');
+    gd.style.cssText = 'position: fixed; left: 0; top: 0; width: 400px; height: 300px';
+    document.body.appendChild(gd);
+    await Plotly.newPlot(gd, data, { width: 400, height: 300, ...layout });
+    return gd;
+  };
+  const fixed = { xaxis: { range: [-1, 6], autorange: false }, yaxis: { range: [-1, 10], autorange: false } };
+  const out = {};
+  const markers = (extra, y) => ({ type: 'scatter', mode: 'markers', x: [0, 1, 2], y: [1, 2, y], ...extra });
+  for (const [name, extra] of [['markers', {}], ['clipOff', { cliponaxis: false }],
+                               ['angleref', { marker: { symbol: 'arrow', angleref: 'previous' } }]]) {
+    // the third point moves into the axes (inside them for the plain markers)
+    const gd = await plot([markers(extra, name === 'markers' ? 4 : 12)], fixed);
+    out[name] = drawInPlace(gd, [0], [markers(extra, 5)]);
+  }
+  const heat = (extra) => ({ type: 'heatmap', x: [0, 1, 2, 3], y: [0, 1], z: [[1, 2, 3, 4], [2, null, 4, 5]],
+                             zmin: 0, zmax: 10, zsmooth: 'fast', ...extra });
+  const z2 = [[2, 3, 4, 5], [3, null, 5, 6]];
+  for (const [name, extra, change] of [
+    ['heatZ', {}, { z: z2 }], ['heatX', {}, { x: [2, 3, 4, 5], z: z2 }],
+    ['heatCustom', { customdata: [['a', 'b', 'c', 'd'], ['e', 'f', 'g', 'h']] },
+     { z: z2, customdata: [['A', 'b', 'c', 'd'], ['e', 'f', 'g', 'h']] }],
+    ['heatGaps', { connectgaps: true }, { z: z2 }], ['heatText', { texttemplate: '%{z}' }, { z: z2 }],
+    ['heatAuto', { zmin: undefined, zmax: undefined }, { z: z2 }]]) {
+    const gd = await plot([heat(extra)], fixed);
+    out[name] = drawInPlace(gd, [0], [{ ...heat(extra), ...change }]);
+  }
+  const note = (x) => ({ x, y: 0.5, xref: 'x', yref: 'paper', text: 'NOTE', showarrow: false });
+  const line = (y) => ({ type: 'line', xref: 'paper', x0: 0, x1: 1, yref: 'y', y0: y, y1: y });
+  for (const [name, from, to] of [['noteIn', 1, 2.5], ['noteOff', 8, 2.5], ['noteOut', 1, 8]]) {
+    const gd = await plot([{ x: [0, 5], y: [0, 1] }], { ...fixed, annotations: [note(from)] });
+    out[name] = moveMarksInPlace(gd, { annotations: [note(to)] });
+    if (name === 'noteIn') out.noteText = gd.querySelector('.annotation').textContent;
+  }
+  for (const [name, from, to] of [['lineIn', 2, 5], ['lineOut', 2, 12]]) {
+    const gd = await plot([{ x: [0, 5], y: [0, 1] }], { ...fixed, shapes: [line(from)] });
+    out[name] = moveMarksInPlace(gd, { shapes: [line(to)] });
+  }
+  return out;
+}"""
+
+
+def test_steps_only_plotly_can_draw_right_are_left_to_it(explorer, page):
+    explorer.open()
+    out = page.evaluate(REFUSALS)
+    assert out["markers"] and out["heatZ"] and out["noteIn"] and out["lineIn"]  # drawn in place
+    assert out["noteText"] == "NOTE"
+    # refused: a marker plotly hid outside the axes (cliponaxis false) or turned toward its neighbour;
+    # a heatmap whose bricks move, whose hover data or cell labels change, whose gaps plotly fills in,
+    # or whose colour range follows the data; an annotation drawn outside the axes (plotly left it
+    # blank) or moved out of them; a line moved out of the axes
+    refused = ["clipOff", "angleref", "heatX", "heatCustom", "heatGaps", "heatText", "heatAuto",
+               "noteOff", "noteOut", "lineOut"]
+    assert {k: out[k] for k in refused} == dict.fromkeys(refused, False)
+    page.problems.assert_none()

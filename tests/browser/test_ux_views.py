@@ -63,6 +63,18 @@ def test_slider_steps_are_round_in_the_units_shown_and_in_the_url(explorer, page
     assert round(rpm, 1) == rpm
 
 
+def test_svg_export_is_the_plot_as_drawn(explorer, page, artifacts_dir):
+    explorer.open()
+    with page.expect_download() as info:
+        page.click("#card-stribeck [data-export=svg]")
+    assert info.value.suggested_filename == "stribeck.svg"
+    path = artifacts_dir / "stribeck.svg"
+    info.value.save_as(str(path))
+    text = path.read_text()
+    assert text.startswith("<svg") and "g(v), eq. (4)" in text  # the drawing with its legend
+    page.problems.assert_none()
+
+
 def test_png_export_is_stamped_with_the_title_and_settings(explorer, page, artifacts_dir):
     explorer.open()
     with page.expect_download() as info:
