@@ -25,6 +25,11 @@ const LOW_FPS = 15;
 const HIGH_FPS = 40;
 const REDUCED_RATE = 4;
 const FPS_WINDOW_MS = 2000;
+// While a setting keeps changing (a slider drag), the scene is re-shaped at most this often: the first
+// change goes out at once, the newest one at the end of each such interval. Each re-shape is new
+// geometry and a new wafer image for the viewer's GPU, which a drag of twenty settings a second keeps
+// busy (rendered in software, for seconds: the page's own frames then wait for it).
+const PARAMS_MS = 400;
 const RETRY_MS = 30000;
 const TORQUE_PLOT = "torque-time";
 const CURSOR_NAME = "scene-time";
@@ -69,6 +74,7 @@ export class SceneView {
     this.awaySince = null;
     this.frame = null;
     this.reduced = false; // asked the server for fewer updates
+    this.paramsAt = -Infinity; // when a setting was last sent
     this.reducedAt = 0;
     this.fps = null; // frames per second of this page, measured
     this.rafCount = 0;
@@ -202,7 +208,15 @@ export class SceneView {
   async #push() {
     if (this.inflight) return;
     while (this.pending) {
+      const wait = PARAMS_MS - (performance.now() - this.paramsAt);
+      if (this.pending.params && wait > 0) { // what is queued meanwhile travels with it
+        this.inflight = new Promise((resolve) => setTimeout(resolve, wait));
+        await this.inflight;
+        this.inflight = null;
+        continue;
+      }
       const part = this.pending;
+      if (part.params) this.paramsAt = performance.now();
       this.pending = null;
       const body = {};
       if (part.params) Object.assign(body, this.explorer.state.params);

@@ -199,6 +199,10 @@ export class SensitivityCard {
     gd.dataset.rendered = String(Number(gd.dataset.rendered || 0) + 1);
     gd.dataset.output = out;
     const list = this.$("sens-reasons");
+    // the reasons change far less often than the values: the list is written anew only when they do
+    const reasons = JSON.stringify(bars.map((b) => [b.path, b.symbol, b.reason]));
+    if (list.dataset.reasons === reasons) { this.card.classList.remove("stale"); return; }
+    list.dataset.reasons = reasons;
     list.innerHTML = "";
     for (const b of bars) {
       const li = document.createElement("li");
