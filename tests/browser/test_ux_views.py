@@ -63,25 +63,25 @@ def test_slider_steps_are_round_in_the_units_shown_and_in_the_url(explorer, page
     assert round(rpm, 1) == rpm
 
 
-def test_svg_export_is_the_plot_as_drawn(explorer, page, artifacts_dir):
+def _export(explorer, page, artifacts_dir, kind: str, saved: str):
+    """Click the Stribeck plot's `kind` export; the file it downloads, saved as `saved`."""
     explorer.open()
     with page.expect_download() as info:
-        page.click("#card-stribeck [data-export=svg]")
-    assert info.value.suggested_filename == "stribeck.svg"
-    path = artifacts_dir / "stribeck.svg"
+        page.click(f"#card-stribeck [data-export={kind}]")
+    assert info.value.suggested_filename == f"stribeck.{kind}"
+    path = artifacts_dir / saved
     info.value.save_as(str(path))
-    text = path.read_text()
+    return path
+
+
+def test_svg_export_is_the_plot_as_drawn(explorer, page, artifacts_dir):
+    text = _export(explorer, page, artifacts_dir, "svg", "stribeck.svg").read_text()
     assert text.startswith("<svg") and "g(v), eq. (4)" in text  # the drawing with its legend
     page.problems.assert_none()
 
 
 def test_png_export_is_stamped_with_the_title_and_settings(explorer, page, artifacts_dir):
-    explorer.open()
-    with page.expect_download() as info:
-        page.click("#card-stribeck [data-export=png]")
-    assert info.value.suggested_filename == "stribeck.png"
-    path = artifacts_dir / "stribeck-stamped.png"
-    info.value.save_as(str(path))
+    path = _export(explorer, page, artifacts_dir, "png", "stribeck-stamped.png")
     img = Image.open(path).convert("L")
     plot = page.locator("#plot-stribeck").bounding_box()
     assert img.height > 2 * plot["height"] + 40  # scale 2, plus the band with the title and the settings
