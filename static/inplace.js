@@ -17,8 +17,11 @@
 import { paintHeatmap } from "./inplace_heatmap.js";
 
 const LINEAR_OR_LOG = new Set(["linear", "log"]);
+// the positions of shapes and annotations that moveMarksInPlace may move
+export const SHAPE_AT = ["x0", "x1", "y0", "y1"], NOTE_AT = ["x", "y"];
 const finite = (v) => typeof v === "number" && Number.isFinite(v);
 const gap = (x, y) => !finite(x) || !finite(y);
+export const isData = (v) => Array.isArray(v) || ArrayBuffer.isView(v);
 
 function plain(fd) {
   if (!fd || fd.type !== "scatter" || fd.visible !== true || fd.error_x?.visible || fd.error_y?.visible) return false;
@@ -72,10 +75,14 @@ const fillOf = (fd) => (fd.fill === "tonexty" && fd._prevtrace ? fd._prevtrace._
 const node = (sel) => (sel && typeof sel.node === "function" ? sel.node() : null);
 const axes = (fl, fd) => [fl[`xaxis${fd.xaxis.slice(1)}`], fl[`yaxis${fd.yaxis.slice(1)}`]];
 
-function sameArray(a, b) {
+// Whether two (nested) arrays hold the same values.
+export function sameValues(a, b) {
   if (a === b) return true;
-  if (!a || !b || a.length !== b.length) return false;
-  for (let i = 0; i < a.length; i++) if (a[i] !== b[i] && !(gap(a[i], 0) && gap(b[i], 0))) return false;
+  if (!isData(a) || !isData(b) || a.length !== b.length) return false;
+  for (let i = 0; i < a.length; i++) {
+    const u = a[i], v = b[i];
+    if (u !== v && !(isData(u) && sameValues(u, v)) && !(Number.isNaN(u) && Number.isNaN(v))) return false;
+  }
   return true;
 }
 
@@ -108,12 +115,15 @@ export function drawInPlace(gd, changed, traces) {
     const [xa, ya] = axes(fl, fd);
     if (!xa || !ya || !LINEAR_OR_LOG.has(xa.type) || !LINEAR_OR_LOG.has(ya.type)) return false;
     if (fd.type === "heatmap") {
+      // only z may move: the bricks stay where they are, hover's data with them
+      const hover = !("customdata" in t) || sameValues(t.customdata, fd.customdata);
+      if (!sameValues(t.x, fd.x) || !sameValues(t.y, fd.y) || !hover) return false;
       const paint = paintHeatmap(fd, cd, t, xa, ya);
       if (!paint) return false;
       writes.push(paint);
       continue;
     }
-    const xMoves = !sameArray(t.x, fd.x);
+    const xMoves = !sameValues(t.x, fd.x);
     if (!plain(fd) || cd.length !== t.y.length || !t.x || t.x.length !== t.y.length) return false;
     if (xMoves && xa.autorange !== false) return false; // the x axis would follow the data
     // a line may break at other points (as many runs of points: one path each), a fill or a marker not
@@ -187,7 +197,6 @@ export function drawInPlace(gd, changed, traces) {
 // and annotations placed on the paper or on a linear or log axis, a position on an axis inside its
 // range (plotly's autorange would otherwise grow to hold it); any other difference returns false,
 // having changed nothing.
-const SHAPE_AT = ["x0", "x1", "y0", "y1"], NOTE_AT = ["x", "y"];
 
 export function moveMarksInPlace(gd, marks) {
   const fl = gd._fullLayout, layout = gd.layout, s = fl?._size;

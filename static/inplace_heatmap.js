@@ -35,15 +35,10 @@ function stops(fd) {
 
 const ascending = (a) => a.every((v, i) => finite(v) && (i === 0 || v > a[i - 1]));
 
-// Whether two arrays hold the same values.
-const same = (a, b) => a === b || (Array.isArray(a) && Array.isArray(b) && a.length === b.length
-  && a.every((v, i) => v === b[i] || (Array.isArray(v) && same(v, b[i]))));
-
 export function paintHeatmap(fd, cd, t, xa, ya) {
   const c0 = cd[0], z = t.z;
   if (fd.zsmooth !== "fast" || fd.zauto !== false || !finite(fd.zmin) || !finite(fd.zmax) || fd.zmax <= fd.zmin) return null;
-  // only z may move: the bricks stay where they are, no gaps filled in, no labels in the cells
-  if (!same(t.x, fd.x) || !same(t.y, fd.y) || ("customdata" in t && !same(t.customdata, fd.customdata))) return null;
+  // (the caller has checked that only z moved) no gaps filled in, no labels in the cells
   if (fd.connectgaps || fd.texttemplate || fd.text) return null;
   if (!Array.isArray(z) || !Array.isArray(c0.z) || z.length !== c0.z.length || !z.length) return null;
   const m = z.length, n = z[0].length;

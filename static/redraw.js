@@ -6,7 +6,7 @@
 // When no axis needs a new range and the traces are plain lines, the new values are written
 // straight into plotly's SVG paths (inplace.js) and plotly is not called at all.
 
-import { drawInPlace, moveMarksInPlace } from "./inplace.js";
+import { NOTE_AT, SHAPE_AT, drawInPlace, isData, moveMarksInPlace, sameValues } from "./inplace.js";
 
 // Per-point arrays: their values are compared one by one, not as part of the structure.
 const DATA_KEYS = new Set(["x", "y", "z", "customdata", "text", "hovertext"]);
@@ -15,10 +15,7 @@ const IN_PLACE_ONLY = ["x", "z"]; // what may also change when the move is drawn
 const PAD = 0.08; // a range set here leaves this fraction of the data span free on each side
 const SHRINK = 0.5; // the range is set again when the data span fewer than this fraction of it
 
-const isData = (v) => Array.isArray(v) || ArrayBuffer.isView(v);
-
-// The positions of shapes and annotations, which a move may change too (drawn in place).
-const SHAPE_AT = ["x0", "x1", "y0", "y1"], NOTE_AT = ["x", "y"];
+// (the positions of shapes and annotations, SHAPE_AT and NOTE_AT, a move may change: drawn in place)
 const without = (o, keys) => Object.fromEntries(Object.entries(o).filter(([k]) => !keys.includes(k)));
 
 // The marks of a layout with their positions left out.
@@ -41,15 +38,6 @@ function marksMoved(before, layout) {
   return at(before) !== at(layout);
 }
 
-export function sameValues(a, b) {
-  if (a === b) return true;
-  if (!isData(a) || !isData(b) || a.length !== b.length) return false;
-  for (let i = 0; i < a.length; i++) {
-    const u = a[i], v = b[i];
-    if (u !== v && !(isData(u) && sameValues(u, v)) && !(Number.isNaN(u) && Number.isNaN(v))) return false;
-  }
-  return true;
-}
 
 // The range [lo, hi] of the finite values of `arrays` (with 0 when `toZero`), or null.
 function extent(arrays, toZero) {

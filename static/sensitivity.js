@@ -201,16 +201,17 @@ export class SensitivityCard {
     const list = this.$("sens-reasons");
     // the reasons change far less often than the values: the list is written anew only when they do
     const reasons = JSON.stringify(bars.map((b) => [b.path, b.symbol, b.reason]));
-    if (list.dataset.reasons === reasons) { this.card.classList.remove("stale"); return; }
-    list.dataset.reasons = reasons;
-    list.innerHTML = "";
-    for (const b of bars) {
-      const li = document.createElement("li");
-      li.dataset.parameter = b.path;
-      const sym = document.createElement("strong");
-      sym.textContent = `${b.symbol}: `;
-      li.append(sym, b.reason);
-      list.appendChild(li);
+    if (list.dataset.reasons !== reasons) {
+      list.dataset.reasons = reasons;
+      list.innerHTML = "";
+      for (const b of bars) {
+        const li = document.createElement("li");
+        li.dataset.parameter = b.path;
+        const sym = document.createElement("strong");
+        sym.textContent = `${b.symbol}: `;
+        li.append(sym, b.reason);
+        list.appendChild(li);
+      }
     }
     this.card.classList.remove("stale");
   }
