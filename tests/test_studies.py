@@ -3,6 +3,7 @@ settings, the default location and ``cmp-explorer --database``; on SQLite and Po
 
 from __future__ import annotations
 
+import json
 import subprocess
 import threading
 from pathlib import Path
@@ -96,8 +97,6 @@ def test_concurrent_saves_all_arrive(store):
     assert errors == []
     items, total = store.list(limit=500, offset=0)
     assert total == len(saved) == 120 and {s.id for s in items} == set(saved)
-    import json
-
     assert all(json.loads(store.get(i).state) == state for i, state in saved.items())
 
 
@@ -109,7 +108,7 @@ def test_of_concurrent_updates_from_one_version_exactly_one_wins(store):
     def worker(k):
         barrier.wait()
         try:
-            outcomes.append(store.update(study_id, 1, state={"v": k}))
+            outcomes.append((k + 1, store.update(study_id, 1, state={"v": k + 1})))
         except VersionConflict as exc:
             outcomes.append(exc)
 
@@ -119,10 +118,10 @@ def test_of_concurrent_updates_from_one_version_exactly_one_wins(store):
     for t in threads:
         t.join()
     winners = [o for o in outcomes if not isinstance(o, VersionConflict)]
-    assert len(outcomes) == 8 and len(winners) == 1 and winners[0].version == 2
+    assert len(outcomes) == 8 and len(winners) == 1 and winners[0][1].version == 2
     assert all(o.current == 2 and o.expected == 1 for o in outcomes if isinstance(o, VersionConflict))
     study = store.get(study_id)
-    assert study.version == 2 and study.state != '{"v":0}'
+    assert study.version == 2 and json.loads(study.state) == {"v": winners[0][0]}
 
 
 def test_unknown_ids(store):
