@@ -31,6 +31,10 @@ from .sweeps import check_params, parameter_spec, resolve_outputs, run_chunks, v
 
 #: relative step of the central differences of :func:`local_sensitivity`
 RELATIVE_STEP = 1e-3
+#: elasticities smaller than this in magnitude are below what the differences resolve (the exact
+#: torques' quadrature error, about 1e-10 relative, over 2 h is 5e-8): :func:`local_sensitivity`
+#: reports them as 0, so a parameter without effect does not show as a bar of rounding noise
+RESOLUTION = 1e-6
 
 
 def _span(spec: ParamSpec) -> float:
@@ -80,7 +84,8 @@ class LocalSensitivity:
         Elasticity d ln y / d ln x [-] where the parameter value is not 0;
         where it is 0, the range-scaled derivative (dy/dx) span / y [-]: the
         relative change of y over the parameter's slider range, linearized.
-        NaN where y = 0 or y is undefined.
+        0 where its magnitude is below :data:`RESOLUTION` (1e-6, rounding noise of the
+        differences); NaN where y = 0 or y is undefined.
     kinds : tuple of str
         Per parameter: ``"elasticity"`` or ``"range"`` (the range-scaled form).
     output_values : dict
@@ -180,7 +185,8 @@ def local_sensitivity(params: Params, outputs=("spindle_torque",), parameters: S
         for j, (width, _, scale) in enumerate(plan):
             if width > 0 and y0 != 0 and math.isfinite(y0):
                 # d ln y / d ln x = (dy/dx) x / y, or (dy/dx) span / y at x = 0
-                table[i, j] = (y[2 + 2 * j] - y[1 + 2 * j]) / width * scale / y0
+                e = (y[2 + 2 * j] - y[1 + 2 * j]) / width * scale / y0
+                table[i, j] = 0.0 if abs(e) < RESOLUTION else e
     return LocalSensitivity(outputs=tuple(o.name for o in outs), parameters=keys, values=table,
                             kinds=tuple(k for _, k, _ in plan),
                             output_values={o.name: float(values[o.name][0]) for o in outs},

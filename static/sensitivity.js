@@ -10,19 +10,34 @@ import { ApiError, isAbort, postJSON } from "./api.js";
 import { fmt } from "./format.js";
 import { FONT_FAMILY, PALETTE as C } from "./palette.js";
 import { untabModebar } from "./cards.js";
+import { moveBarsInPlace } from "./inplace_bar.js";
 
 export const TORNADO_BARS = 12; // the largest this many are drawn; the rest are counted
 const SAMPLES = [64, 128, 256, 512, 1024, 2048, 4096];
 
+// Elasticities this close (relative) are equal to what the differences resolve (their truncation error
+// is h^2 = 1e-6 times the curvature: 1/θ gives -1.000001) and to what the chart shows (a tenth of a
+// pixel, three digits): parameters entering as one product (p R², v_p T_c / L) tie, and keep one
+// order from one setting to the next.
+const TIE = 1e-4;
+
 // The bars of a tornado: [{path, value, kind, reason, symbol}], nonzero and finite, by |value|
-// descending; `rest` counts those left out (zero or undefined, or past `limit`).
+// descending, ties by parameter path; `rest` counts those left out (zero or undefined, or past `limit`).
 export function tornadoBars(answer, output, limit = TORNADO_BARS) {
   const el = answer.elasticities[output] || {};
   const all = Object.entries(el).filter(([, v]) => v !== null && Number.isFinite(v) && v !== 0)
     .map(([path, value]) => ({ path, value, kind: answer.kinds[path], reason: answer.reasons[output][path],
                                symbol: answer.parameter_info[path]?.symbol || path }))
-    .sort((a, b) => Math.abs(b.value) - Math.abs(a.value) || a.path.localeCompare(b.path));
-  return { bars: all.slice(0, limit), rest: Object.keys(el).length - Math.min(all.length, limit) };
+    .sort((a, b) => Math.abs(b.value) - Math.abs(a.value));
+  // each run of ties (each within TIE of the run's largest) in path order
+  const bars = [];
+  for (let i = 0; i < all.length;) {
+    let j = i + 1;
+    while (j < all.length && Math.abs(all[i].value) - Math.abs(all[j].value) <= TIE * Math.abs(all[i].value)) j++;
+    bars.push(...all.slice(i, j).sort((a, b) => a.path.localeCompare(b.path)));
+    i = j;
+  }
+  return { bars: bars.slice(0, limit), rest: Object.keys(el).length - Math.min(bars.length, limit) };
 }
 
 function layoutBase(extra) {
@@ -43,6 +58,7 @@ export class SensitivityCard {
     this.output = "spindle_torque";
     this.ready = outputs.then((list) => { this.outputs = list; });
     this.drawnKey = null;
+    this.shown = null; // the tornado as last handed to plotly or moved in place, {traces, layout}
     this.controller = null;
     this.onScreen = true;
     this.card = this.#build();
@@ -194,8 +210,12 @@ export class SensitivityCard {
       annotations: rest ? [{ text: `${rest} more with no effect here`, xref: "paper", yref: "paper", x: 1, y: 0,
                              xanchor: "right", yanchor: "bottom", showarrow: false, font: { color: C.note } }] : [],
     });
-    await Plotly.react(gd, traces, layout, CONFIG);
-    untabModebar(gd);
+    // the bars moved in place when only their lengths changed (inplace_bar.js), else drawn anew
+    if (!this.explorer.fullDraw && moveBarsInPlace(gd, this.shown, traces, layout)) {
+      this.shown = { traces, layout };
+    } else {
+      await this.#react(gd, traces, layout);
+    }
     gd.dataset.rendered = String(Number(gd.dataset.rendered || 0) + 1);
     gd.dataset.output = out;
     const list = this.$("sens-reasons");
@@ -214,6 +234,21 @@ export class SensitivityCard {
       }
     }
     this.card.classList.remove("stale");
+  }
+
+  async #react(gd, traces, layout) {
+    this.shown = { traces, layout: JSON.parse(JSON.stringify(layout)) }; // (plotly writes its ranges into the layout)
+    await Plotly.react(gd, traces, layout, CONFIG);
+    untabModebar(gd);
+    if (gd.__inPlaceHook) return;
+    // bars moved in place leave plotly's autorange extremes from an older drawing: an autoscale, a
+    // double click or a resize draws the chart anew from what it shows (new arrays: plotly recomputes)
+    gd.__inPlaceHook = true;
+    gd.on("plotly_relayout", (ev) => {
+      if (!ev || !Object.keys(ev).some((k) => k === "autosize" || k.endsWith("autorange")) || !this.shown) return;
+      const { traces: shown, layout: drawn } = this.shown;
+      this.#react(gd, shown.map((t) => ({ ...t, x: [...t.x] })), JSON.parse(JSON.stringify(drawn)));
+    });
   }
 
   // ----------------------------------------------------------------- Sobol' indices

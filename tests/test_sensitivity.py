@@ -47,6 +47,16 @@ def test_parameters_are_those_of_the_tool_and_zero_values_use_the_range():
                                                                  / z.output_values["roller_force"], rel=1e-6)
 
 
+@pytest.mark.parametrize("pad_speed", [1.0, 1.02, 1.04, 1.05])
+def test_a_parameter_without_effect_has_elasticity_zero_not_rounding_noise(pad_speed):
+    # the transport delay t_d (eq. 19) shifts the conditioning ripple in time: its peak-to-peak stays;
+    # the differences alone give +-1e-12 of either sign, which the tornado would show as a bar
+    p = Params().updated({"process": {"pad_speed": pad_speed}})
+    r = local_sensitivity(p, "roller_ripple", ["conditioner.delay", "conditioner.disk_radius"])
+    assert r["roller_ripple", "conditioner.delay"] == 0.0
+    assert abs(r["roller_ripple", "conditioner.disk_radius"]) > 0.1  # a real effect, resolved
+
+
 def test_local_bad_inputs_name_the_field():
     with pytest.raises(ParameterError) as err:
         local_sensitivity(FAST, "spindle_torque", ["friction.muc"])

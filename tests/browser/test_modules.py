@@ -322,7 +322,12 @@ def test_sweep_grid_and_tornado_order(blank, server_url):
     el = out["answer"]["elasticities"]["roller_ripple"]
     nonzero = [p for p, v in el.items() if v]
     assert len(bars) == 5 and out["tornado"]["rest"] == len(el) - 5
-    assert [abs(b["value"]) for b in bars] == sorted((abs(el[p]) for p in nonzero), reverse=True)[:5]
+    largest = sorted((abs(el[p]) for p in nonzero), reverse=True)[:5]
+    assert [abs(b["value"]) for b in bars] == pytest.approx(largest, rel=1e-4)
+    # elasticities equal to what the differences resolve (θ, r, p, Δμ all ±1 for the ripple, -1.000001
+    # for 1/θ) keep the path order
+    ones = [b["path"] for b in bars[1:]]
+    assert all(abs(abs(el[p]) - 1) < 1e-4 for p in ones) and ones == sorted(ones)
     assert bars[0]["path"] == "wafer.radius" and bars[0]["symbol"] == "R"
     assert "process.carrier_speed" not in [b["path"] for b in bars]  # elasticity 0: no bar
     assert all(b["reason"] == out["answer"]["reasons"]["roller_ripple"][b["path"]] for b in bars)

@@ -633,3 +633,74 @@ def test_steps_only_plotly_can_draw_right_are_left_to_it(explorer, page):
                "noteOff", "noteOut", "lineOut"]
     assert {k: out[k] for k in refused} == dict.fromkeys(refused, False)
     page.problems.assert_none()
+
+
+def _numbers(d):
+    return [float(v) for v in re.findall(r"-?[\d.]+", d)]
+
+
+# The tornado as drawn: per bar its path, its label's text and box (in the plot area's pixels), and the
+# range; with `own`, plotly's own drawing of the same bars at the same range in a scratch element.
+# Plotly's own drawing of the plot `gd`'s figure in a scratch element of its size, its x axis `xaxis`.
+SCRATCH = """async (gd, xaxis) => {
+  const div = document.createElement('div');
+  div.style.cssText = `position:absolute;left:0;top:0;width:${gd.clientWidth}px;height:${gd.clientHeight}px`;
+  document.body.appendChild(div);
+  const layout = JSON.parse(JSON.stringify(gd.layout));
+  layout.xaxis = { ...layout.xaxis, ...xaxis };
+  if (xaxis.autorange) delete layout.xaxis.range;
+  await Plotly.newPlot(div, JSON.parse(JSON.stringify(gd.data)), layout, { responsive: false });
+  return div;
+}"""
+
+TORNADO = """async (own) => {
+  let gd = document.getElementById('plot-sensitivity');
+  const range = gd._fullLayout.xaxis.range.slice();
+  if (own) gd = await window.__scratch(gd, { range, autorange: false });
+  const s = gd._fullLayout._size, at = gd.getBoundingClientRect();
+  const box = { left: at.left + s.l, top: at.top + s.t };
+  const out = { range, x: Array.from(gd.data[0].x), hover: gd.calcdata[0].map((d) => [d.s, d.tx]), bars: [] };
+  for (const p of gd.querySelectorAll('.barlayer .point')) {
+    const r = p.querySelector('text').getBoundingClientRect();
+    out.bars.push({ d: p.querySelector('path').getAttribute('d'), text: p.querySelector('text').textContent,
+                    box: [r.left - box.left, r.top - box.top, r.right - box.left, r.bottom - box.top] });
+  }
+  out.width = s.w;
+  if (own) { Plotly.purge(gd); gd.remove(); }
+  return out;
+}"""
+
+
+def test_the_tornado_moves_its_bars_in_place_where_plotly_draws_them(explorer, page):
+    page.set_viewport_size({"width": 1920, "height": 1080})
+    _open_plot(explorer, "lesson=which-knob", "sensitivity")
+    read = "() => window.__tornado(false)"
+    page.evaluate(f"() => {{ window.__scratch = {SCRATCH}; window.__tornado = {TORNADO}; }}")
+    # (past v_p = 1.03 m/s, where β overtakes L, v_p and T_c: a new order of the bars is drawn anew)
+    _step(explorer, "slider-process-pad_speed", 3)
+    before, shown = _moved_in_place(explorer, "slider-process-pad_speed", "sensitivity", read)
+    assert shown["x"] != before["x"] and shown["range"] == before["range"]
+    # the hover records hold the values and labels drawn
+    assert [h[0] for h in shown["hover"]] == shown["x"]
+    assert [h[1] for h in shown["hover"]] == [b["text"] for b in shown["bars"]]
+    own = page.evaluate("() => window.__tornado(true)")
+    assert own["x"] == shown["x"] and len(own["bars"]) == len(shown["bars"]) > 3
+    for mine, theirs in zip(shown["bars"], own["bars"]):
+        assert mine["text"] == theirs["text"]
+        assert _numbers(mine["d"]) == pytest.approx(_numbers(theirs["d"]), abs=0.02)
+        assert mine["box"] == pytest.approx(theirs["box"], abs=1)  # plotly places text on whole pixels
+    # at least one bar moved by more than a pixel, or the comparison shows nothing
+    ends = [(_numbers(a["d"])[3], _numbers(b["d"])[3]) for a, b in zip(shown["bars"], before["bars"])]
+    assert any(abs(a - b) > 1 for a, b in ends)
+    # an autoscale afterwards fits the bars shown (plotly's extremes were from the older drawing)
+    ranges = page.evaluate("""async () => {
+      const gd = document.getElementById('plot-sensitivity');
+      await Plotly.relayout(gd, { 'xaxis.autorange': true });
+      await new Promise((r) => setTimeout(r, 300));
+      const div = await window.__scratch(gd, { autorange: true });
+      const out = [gd._fullLayout.xaxis.range.slice(), div._fullLayout.xaxis.range.slice()];
+      Plotly.purge(div); div.remove();
+      return out;
+    }""")
+    assert ranges[0] == pytest.approx(ranges[1], rel=1e-9)
+    page.problems.assert_none()

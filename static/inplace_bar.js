@@ -1,0 +1,85 @@
+// A horizontal bar chart's new lengths written straight into the SVG plotly drew (the tornado of the
+// sensitivity card, which follows every slider step): a Plotly.react of its bars costs 13-18 ms a step,
+// moving a dozen bars and their labels well under one.
+//
+// Only a chart drawn as plotly drew it the last time (same bars, names, colours and layout) whose bar
+// lengths, value labels and hover data change is drawn here, and only while the range plotly chose
+// holds it: every bar and its label outside the bar inside the plot area, the bars spanning at least
+// half the range (else plotly's autorange would draw them much larger). Then each bar's path is
+// moved along the value axis, each label rewritten and set beside the bar's new end at the distance
+// plotly left, and plotly's records (values, labels, hover data, calcdata) follow, so hover, a resize
+// and an export show the new values. Anything else returns false, having changed nothing.
+
+import { structureKey } from "./redraw.js";
+import { isData, sameValues } from "./inplace.js";
+
+const SHRINK = 0.5; // the bars must span at least this fraction of the range held
+const finite = (v) => typeof v === "number" && Number.isFinite(v);
+const round2 = (v) => Math.round(v * 100) / 100;
+
+// The bar chart `gd` (drawn from `before` = {traces, layout}) moved to `traces`, `layout`; true when done.
+export function moveBarsInPlace(gd, before, traces, layout) {
+  const fl = gd._fullLayout, full = gd._fullData, calc = gd.calcdata;
+  if (!before || !fl || !full || !calc || traces.length !== 1 || full.length !== 1 || before.traces.length !== 1) return false;
+  if (structureKey(before.traces, before.layout) !== structureKey(traces, layout)) return false;
+  const fd = full[0], cd = calc[0], t = traces[0];
+  if (fd.type !== "bar" || fd.orientation !== "h" || fd.visible !== true || cd[0]?.trace !== fd) return false;
+  if (!isData(t.x) || !sameValues(t.y, fd.y) || t.x.length !== cd.length || fd.base !== undefined) return false;
+  if ((fd.marker?.cornerradius ?? 0) !== 0 || fd.textposition !== "outside" || cd.some((d) => d.b !== 0)) return false;
+  const xa = fl.xaxis, s = fl._size;
+  if (!xa || xa.type !== "linear" || !xa.range || xa.range[0] >= xa.range[1]) return false;
+  const [r0, r1] = xa.range;
+  let lo = 0, hi = 0;
+  for (const v of t.x) {
+    if (!finite(v)) return false;
+    lo = Math.min(lo, v);
+    hi = Math.max(hi, v);
+  }
+  if (lo < r0 || hi > r1 || hi - lo < SHRINK * (r1 - r0)) return false;
+  const points = [...gd.querySelectorAll(".barlayer .trace.bars .point")];
+  if (points.length !== cd.length) return false;
+  const base = round2(xa.c2p(0));
+  const writes = [], relabelled = [];
+  // (a label's new width is measured by writing its text: written back when the move is refused)
+  const refuse = () => { for (const [label, was] of relabelled) label.textContent = was; return false; };
+  for (let j = 0; j < cd.length; j++) {
+    const di = cd[j], v = t.x[j], bar = points[j].querySelector("path"), label = points[j].querySelector("text.bartext");
+    // a bar whose value changes sign: its label moves to the other side, its colour (a new structure) too
+    if (!bar || Math.sign(v) !== Math.sign(di.s) || v === 0) return refuse();
+    const end = round2(xa.c2p(v));
+    const drawn = /^M([-\d.]+),([-\d.]+)V([-\d.]+)H([-\d.]+)V([-\d.]+)Z$/.exec(bar.getAttribute("d") || "");
+    if (!drawn || !Number.isFinite(end)) return refuse();
+    const [, , y0, y1, wasEnd] = drawn;
+    writes.push(() => bar.setAttribute("d", `M${base},${y0}V${y1}H${end}V${y0}Z`));
+    const text = t.text?.[j];
+    if (!label) {
+      if (text) return refuse();
+      continue;
+    }
+    // the label beside the bar's end, at the distance plotly left between them
+    const at = /^translate\(([-\d.e]+),([-\d.e]+)\)$/.exec(label.getAttribute("transform") || "");
+    if (!at || typeof text !== "string" || /[<&\n]/.test(text)) return refuse();
+    const side = Math.sign(v), wasWidth = label.getComputedTextLength();
+    const gap = side * (Number(at[1]) - Number(wasEnd)) - wasWidth / 2;
+    if (label.textContent !== text) { relabelled.push([label, label.textContent]); label.textContent = text; }
+    const width = label.getComputedTextLength();
+    const cx = end + side * (gap + width / 2);
+    if (!(cx - width / 2 >= -0.5 && cx + width / 2 <= s.w + 0.5)) return refuse();
+    writes.push(() => {
+      label.setAttribute("data-unformatted", text);
+      label.setAttribute("transform", `translate(${cx},${at[2]})`);
+    });
+  }
+  for (const w of writes) w();
+  for (let j = 0; j < cd.length; j++) {
+    const di = cd[j], v = t.x[j];
+    di.s = di.s1 = di.x = v;
+    if (t.text) di.tx = t.text[j];
+  }
+  for (const [k, v] of Object.entries({ x: t.x, text: t.text, customdata: t.customdata })) {
+    if (v === undefined) continue;
+    fd[k] = v;
+    if (fd._input) fd._input[k] = v;
+  }
+  return true;
+}
