@@ -31,6 +31,19 @@ const FPS_WINDOW_MS = 2000;
 // busy (rendered in software, for seconds: the page's own frames then wait for it).
 const PARAMS_MS = 400;
 const RETRY_MS = 30000;
+// Where WebGL runs in software (no GPU, or a blocked one), the page composites the viewer's frames by
+// reading them back from the GPU process, which a run of slider steps (each drawing the plots anew)
+// can hold up for seconds, and the viewer re-shapes its scene on the page's own thread (a third of a
+// second in software). There a setting goes to the scene RUN_MS after it changed; when a second one
+// comes sooner (a drag), the viewer is paused (hidden, asking for PAUSED_RATE updates a second) until
+// RESUME_MS after the last change, and then shown re-shaped to the newest setting.
+const RUN_MS = 300;
+const RESUME_MS = 600;
+const PAUSED_RATE = 0.5;
+const SOFTWARE_RENDERERS = /swiftshader|llvmpipe|softpipe|software|basic render/i;
+
+// Whether a WebGL renderer string names a renderer that draws on the CPU.
+export const softwareRenderer = (name) => SOFTWARE_RENDERERS.test(String(name || ""));
 const TORQUE_PLOT = "torque-time";
 const CURSOR_NAME = "scene-time";
 
@@ -76,6 +89,11 @@ export class SceneView {
     this.reduced = false; // asked the server for fewer updates
     this.paramsAt = -Infinity; // when a setting was last sent
     this.reducedAt = 0;
+    this.renderer = null; // the viewer's WebGL renderer, once known
+    this.software = false; // ... and whether it draws on the CPU (the viewer pauses during drags)
+    this.paused = false;
+    this.changedAt = -Infinity; // when a setting last changed
+    this.resumeTimer = null;
     this.fps = null; // frames per second of this page, measured
     this.rafCount = 0;
     this.rafSince = performance.now();
@@ -108,7 +126,9 @@ export class SceneView {
         <label class="scene-check"><input type="checkbox" id="scene-arrows" checked> force arrows</label>
         <span id="scene-status" class="scene-status" role="status" aria-live="polite">not loaded</span>
       </div>
-      <div class="scene-frame-box" id="scene-frame-box"></div>`;
+      <div class="scene-frame-box" id="scene-frame-box">
+        <p class="scene-paused-note" id="scene-paused-note" hidden>The 3D view waits while the settings move
+          (WebGL is drawn in software here) and shows the newest one when they stop.</p></div>`;
     el("scene-slow").value = String(this.clock.slow);
     el("scene-play").addEventListener("click", () => this.setPlaying(!this.userPlaying));
     el("scene-slow").addEventListener("change", (e) => {
@@ -126,7 +146,10 @@ export class SceneView {
     this.explorer.state.subscribe((change) => {
       // out of sight, the scene is told the newest setting when it comes back into view: a drag
       // of a slider does not re-shape a scene nobody sees
-      if (change.kind !== "units") { if (this.inView) this.queue({ params: true }); else this.paramsLater = true; return; }
+      if (change.kind !== "units") {
+        if (!this.#heldBack()) this.#sendParams();
+        return;
+      }
       this.view.units = this.explorer.state.units; // the legend follows the page's units
       this.queue({ view: { ...this.view } });
     });
@@ -162,6 +185,10 @@ export class SceneView {
     frame.title = "3D view of the polisher";
     frame.src = `/scene/viewer/${encodeURIComponent(this.tab)}`;
     frame.setAttribute("loading", "eager");
+    frame.addEventListener("load", () => { // (the viewer makes its WebGL context once its script has run)
+      let tries = 0;
+      const look = setInterval(() => { this.#findRenderer(); if (this.renderer || ++tries > 40) clearInterval(look); }, 250);
+    });
     el("scene-frame-box").appendChild(frame);
     this.frame = frame;
     this.setStatus("connecting…");
@@ -173,7 +200,49 @@ export class SceneView {
     this.awaySince = null;
   }
 
+  // The viewer's WebGL renderer (its canvas is of this origin), once it has made its context.
+  #findRenderer() {
+    if (this.renderer || !this.frame) return;
+    try {
+      for (const canvas of this.frame.contentDocument?.querySelectorAll("canvas") ?? []) {
+        const gl = canvas.getContext("webgl2") || canvas.getContext("webgl");
+        if (!gl) continue;
+        const info = gl.getExtension("WEBGL_debug_renderer_info");
+        this.renderer = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+        this.software = softwareRenderer(this.renderer);
+        el("scene-frame-box").dataset.renderer = this.software ? "software" : "gpu";
+        return;
+      }
+    } catch (_) { /* not loaded yet */ }
+  }
+
+  #sendParams() { if (this.inView) this.queue({ params: true }); else this.paramsLater = true; }
+
+  // A setting changed. In software WebGL it is held back (returns true) until the changes stop: the
+  // second change of a run pauses the viewer until then.
+  #heldBack() {
+    if (!this.software || !this.frame) return false;
+    const now = performance.now(), run = now - this.changedAt < RUN_MS;
+    this.changedAt = now;
+    if (run && !this.paused) this.#pause(true);
+    clearTimeout(this.resumeTimer);
+    this.resumeTimer = setTimeout(() => {
+      this.resumeTimer = null;
+      if (this.paused) this.#pause(false);
+      this.#sendParams();
+    }, this.paused ? RESUME_MS : RUN_MS);
+    return true;
+  }
+
+  #pause(on) {
+    this.paused = on;
+    this.frame.style.visibility = on ? "hidden" : "";
+    el("scene-paused-note").hidden = !on;
+    this.queue({ time: { update_rate: on ? PAUSED_RATE : (this.reduced ? REDUCED_RATE : null) } });
+  }
+
   async #checkStatus() {
+    this.#findRenderer();
     if (!this.frame || document.hidden) return;
     try {
       const resp = await fetch(`/api/scene/${encodeURIComponent(this.tab)}?status`, { headers: { Accept: "application/json" } });
@@ -354,7 +423,7 @@ export class SceneView {
     this.fps = (1000 * this.rafCount) / span;
     this.rafCount = 0;
     this.rafSince = now;
-    if (!this.frame || !this.clock.playing || document.hidden) return;
+    if (!this.frame || !this.clock.playing || document.hidden || this.paused) return;
     // back to every update only when frames are plentiful and a while has passed (no flip-flopping)
     const want = this.reduced ? this.fps < HIGH_FPS || now - this.reducedAt < RETRY_MS : this.fps < LOW_FPS;
     if (want !== this.reduced) {

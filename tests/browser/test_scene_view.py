@@ -277,6 +277,9 @@ def test_a_drag_reshapes_the_scene_a_few_times_a_second_and_ends_on_its_last_set
     # settings a second the scene gets the first one at once and then the newest every 400 ms (a request
     # in flight delays the next one further)
     tab = open_scene(page, server_url)
+    # (as on a machine with a GPU: software WebGL, as here, pauses the viewer during a drag instead)
+    until(page, "window.cmpExplorer.scene.renderer")
+    page.evaluate("window.cmpExplorer.scene.software = false")
     puts = []
     page.on("request", lambda r: puts.append((time.monotonic(), json.loads(r.post_data or "{}")))
             if r.method == "PUT" and f"/api/scene/{tab}" in r.url else None)
@@ -299,4 +302,69 @@ def test_a_drag_reshapes_the_scene_a_few_times_a_second_and_ends_on_its_last_set
     assert moves[-1][1]["process"]["pad_speed"] == pytest.approx(last)  # the last setting always goes out
     gaps = np.diff([t for t, _ in moves])
     assert (gaps >= 0.35).all(), gaps  # (the request's own time on top of the 400 ms)
+    assert_clean(page)
+
+
+DRAG = """async (n) => {
+  const slider = document.getElementById('slider-process-pad_speed');
+  const seen = [];
+  for (let i = 0; i < n; i++) {  // an input every 20 ms
+    slider.value = String(Number(slider.value) + 1);
+    slider.dispatchEvent(new Event('input', { bubbles: true }));
+    await new Promise((r) => setTimeout(r, 20));
+    seen.push([document.getElementById('scene-frame').style.visibility,
+               document.getElementById('scene-paused-note').hidden]);
+  }
+  return { pad: window.cmpExplorer.state.params.process.pad_speed, seen };
+}"""
+
+
+def test_in_software_webgl_a_drag_pauses_the_viewer_and_it_comes_back_at_the_last_setting(page, server_url):
+    # software WebGL (as in headless Chromium here): compositing the viewer during a run of slider steps
+    # can hold the page for seconds; the viewer is hidden during the run and re-shaped once after it
+    tab = open_scene(page, server_url)
+    renderer = until(page, "window.cmpExplorer.scene.renderer")
+    assert "SwiftShader" in renderer and page.evaluate("window.cmpExplorer.scene.software")
+    assert page.get_attribute("#scene-frame-box", "data-renderer") == "software"
+    names = page.evaluate("""async () => { const { softwareRenderer } = await import('/static/scene.js');
+      return ['ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device (Subzero)), SwiftShader driver)',
+              'llvmpipe (LLVM 15.0.7, 256 bits)', 'Microsoft Basic Render Driver',
+              'ANGLE (NVIDIA, NVIDIA GeForce RTX 3060 Direct3D11 vs_5_0 ps_5_0, D3D11)',
+              'Apple M2', 'Mesa Intel(R) UHD Graphics 620 (KBL GT2)', ''].map(softwareRenderer); }""")
+    assert names == [True, True, True, False, False, False, False]
+    puts = []
+    page.on("request", lambda r: puts.append((time.monotonic(), json.loads(r.post_data or "{}")))
+            if r.method == "PUT" and f"/api/scene/{tab}" in r.url else None)
+    # one step: the viewer stays in sight, the setting goes out after the run's wait
+    t0 = time.monotonic()
+    one = page.evaluate(DRAG, 1)
+    assert one["seen"] == [["", True]]
+    until(page, "() => !window.cmpExplorer.scene.inflight && !window.cmpExplorer.scene.pending"
+                " && !window.cmpExplorer.scene.resumeTimer")
+    moves = [(t, b) for t, b in puts if "process" in b]
+    assert len(moves) == 1 and moves[0][1]["process"]["pad_speed"] == pytest.approx(one["pad"])
+    assert moves[0][0] - t0 >= 0.25
+    # a drag: hidden from its second step on, the note shown, the scene slowed and not re-shaped
+    puts.clear()
+    drag = page.evaluate(DRAG, 25)
+    # (hidden from the second step on, or a little later where a step took the page over 300 ms)
+    seen = drag["seen"]
+    k = next((i for i, v in enumerate(seen) if v == ["hidden", False]), len(seen))
+    assert 1 <= k <= 4 and all(v == ["", True] for v in seen[:k]), seen
+    assert all(v == ["hidden", False] for v in seen[k:]), seen
+    assert len([b for _, b in puts if "process" in b]) <= (k > 1)  # (a step before the pause may go out)
+    assert any(b.get("time", {}).get("update_rate") == 0.5 for _, b in puts)
+    page.wait_for_timeout(200)
+    assert page.evaluate("document.getElementById('scene-frame').style.visibility") == "hidden"
+    # back in sight after the drag, at its last setting, at the full rate
+    until(page, "() => document.getElementById('scene-frame').style.visibility === ''"
+                " && document.getElementById('scene-paused-note').hidden")
+    until(page, "() => !window.cmpExplorer.scene.inflight && !window.cmpExplorer.scene.pending")
+    moves = [b for _, b in puts if "process" in b]
+    assert 1 <= len(moves) <= 2 and moves[-1]["process"]["pad_speed"] == pytest.approx(drag["pad"])
+    # (the rate the page asks for otherwise: all, or fewer where its own frames come slowly)
+    rate = 4 if page.evaluate("window.cmpExplorer.scene.reduced") else None
+    rates = [b["time"]["update_rate"] for _, b in puts if "update_rate" in b.get("time", {})]
+    assert rates[-2:] == [0.5, rate]
+    assert api(server_url, f"/api/scene/{tab}")["update_rate"] == rate
     assert_clean(page)
