@@ -4,7 +4,8 @@
 //
 // Only a chart drawn as plotly drew it the last time (same bars, names, colours and layout) whose bar
 // lengths, value labels and hover data change is drawn here, and only while the range plotly chose
-// holds it: every bar and its label outside the bar inside the plot area, the bars spanning at least
+// holds it: every bar inside it, its label outside the bar no further out than the plot area and the
+// labels plotly drew, the bars spanning at least
 // half the range (else plotly's autorange would draw them much larger). Then each bar's path is
 // moved along the value axis, each label rewritten and set beside the bar's new end at the distance
 // plotly left, and plotly's records (values, labels, hover data, calcdata) follow, so hover, a resize
@@ -39,35 +40,44 @@ export function moveBarsInPlace(gd, before, traces, layout) {
   const points = [...gd.querySelectorAll(".barlayer .trace.bars .point")];
   if (points.length !== cd.length) return false;
   const base = round2(xa.c2p(0));
-  const writes = [], relabelled = [];
-  // (a label's new width is measured by writing its text: written back when the move is refused)
-  const refuse = () => { for (const [label, was] of relabelled) label.textContent = was; return false; };
+  const writes = [], labels = [];
   for (let j = 0; j < cd.length; j++) {
     const di = cd[j], v = t.x[j], bar = points[j].querySelector("path"), label = points[j].querySelector("text.bartext");
     // a bar whose value changes sign: its label moves to the other side, its colour (a new structure) too
-    if (!bar || Math.sign(v) !== Math.sign(di.s) || v === 0) return refuse();
+    if (!bar || Math.sign(v) !== Math.sign(di.s) || v === 0) return false;
     const end = round2(xa.c2p(v));
     const drawn = /^M([-\d.]+),([-\d.]+)V([-\d.]+)H([-\d.]+)V([-\d.]+)Z$/.exec(bar.getAttribute("d") || "");
-    if (!drawn || !Number.isFinite(end)) return refuse();
+    if (!drawn || !Number.isFinite(end)) return false;
     const [, , y0, y1, wasEnd] = drawn;
     writes.push(() => bar.setAttribute("d", `M${base},${y0}V${y1}H${end}V${y0}Z`));
     const text = t.text?.[j];
     if (!label) {
-      if (text) return refuse();
+      if (text) return false;
       continue;
     }
-    // the label beside the bar's end, at the distance plotly left between them
     const at = /^translate\(([-\d.e]+),([-\d.e]+)\)$/.exec(label.getAttribute("transform") || "");
-    if (!at || typeof text !== "string" || /[<&\n]/.test(text)) return refuse();
-    const side = Math.sign(v), wasWidth = label.getComputedTextLength();
-    const gap = side * (Number(at[1]) - Number(wasEnd)) - wasWidth / 2;
-    if (label.textContent !== text) { relabelled.push([label, label.textContent]); label.textContent = text; }
-    const width = label.getComputedTextLength();
-    const cx = end + side * (gap + width / 2);
-    if (!(cx - width / 2 >= -0.5 && cx + width / 2 <= s.w + 0.5)) return refuse();
+    if (!at || typeof text !== "string" || /[<&\n]/.test(text)) return false;
+    // the distance plotly left between the bar's end and its label
+    const half = label.getComputedTextLength() / 2, side = Math.sign(v), gap = side * (Number(at[1]) - Number(wasEnd)) - half;
+    labels.push({ label, text, was: label.textContent, side, gap, end, y: at[2], left: Number(at[1]) - half,
+                  right: Number(at[1]) + half });
+  }
+  // the labels' new widths, measured with their new texts (all written first: one layout), written back
+  // when one of them would stand further out than the plot area and the labels plotly drew
+  const left = Math.min(0, ...labels.map((l) => l.left)), right = Math.max(s.w, ...labels.map((l) => l.right));
+  for (const l of labels) if (l.text !== l.was) l.label.textContent = l.text;
+  for (const l of labels) {
+    const width = l.label.getComputedTextLength();
+    l.cx = l.end + l.side * (l.gap + width / 2);
+    if (!(l.cx - width / 2 >= left - 0.5 && l.cx + width / 2 <= right + 0.5)) {
+      for (const m of labels) m.label.textContent = m.was;
+      return false;
+    }
+  }
+  for (const { label, text, cx, y } of labels) {
     writes.push(() => {
       label.setAttribute("data-unformatted", text);
-      label.setAttribute("transform", `translate(${cx},${at[2]})`);
+      label.setAttribute("transform", `translate(${cx},${y})`);
     });
   }
   for (const w of writes) w();

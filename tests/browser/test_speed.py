@@ -616,6 +616,24 @@ REFUSALS = """async () => {
     const gd = await plot([{ x: [0, 5], y: [0, 1] }], { ...fixed, shapes: [line(from)] });
     out[name] = moveMarksInPlace(gd, { shapes: [line(to)] });
   }
+  // horizontal bars with outside labels on plotly's own range: lengths that fit, a bar changing sign,
+  // one past the range, bars shrunk to a small part of it, a new category
+  const { moveBarsInPlace } = await import('/static/inplace_bar.js');
+  const bars = (x, y = ['a', 'b', 'c']) => [{ type: 'bar', orientation: 'h', x, y, textposition: 'outside',
+                                               cliponaxis: false, text: x.map((v) => v.toFixed(2)) }];
+  const barLayout = () => ({ yaxis: { type: 'category' }, showlegend: false });
+  const drawing = (gd) => [...gd.querySelectorAll('.point')].map((p) => p.innerHTML).join();
+  for (const [name, x, y] of [['barsIn', [1.9, -0.9, 0.5]], ['barsSign', [2, 1, 0.5]],
+                              ['barsOut', [3, -1, 0.5]], ['barsShrunk', [0.2, -0.1, 0.05]],
+                              ['barsLabel', [2, -1, 0.5]],
+                              ['barsNewCategory', [2, -1, 0.5], ['a', 'b', 'd']]]) {
+    const gd = await plot(bars([2, -1, 0.5]), barLayout());
+    const before = { traces: bars([2, -1, 0.5]), layout: barLayout() }, drawn = drawing(gd);
+    const next = bars(x, y);
+    if (name === 'barsLabel') next[0].text[0] = '+2.000000000'; // a label wider than any plotly drew
+    out[name] = moveBarsInPlace(gd, before, next, barLayout());
+    if (!out[name]) out[name + 'Untouched'] = drawing(gd) === drawn;
+  }
   return out;
 }"""
 
@@ -630,8 +648,11 @@ def test_steps_only_plotly_can_draw_right_are_left_to_it(explorer, page):
     # or whose colour range follows the data; an annotation drawn outside the axes (plotly left it
     # blank) or moved out of them; a line moved out of the axes
     refused = ["clipOff", "angleref", "heatX", "heatCustom", "heatGaps", "heatText", "heatAuto",
-               "noteOff", "noteOut", "lineOut"]
+               "noteOff", "noteOut", "lineOut", "barsSign", "barsOut", "barsShrunk", "barsLabel",
+               "barsNewCategory"]
     assert {k: out[k] for k in refused} == dict.fromkeys(refused, False)
+    # bars moved in place when they fit; a refused move leaves plotly's drawing as it was
+    assert out["barsIn"] and all(out[k + "Untouched"] for k in refused if k.startswith("bars"))
     page.problems.assert_none()
 
 
