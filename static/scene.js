@@ -44,6 +44,22 @@ const SOFTWARE_RENDERERS = /swiftshader|llvmpipe|softpipe|software|basic render/
 
 // Whether a WebGL renderer string names a renderer that draws on the CPU.
 export const softwareRenderer = (name) => SOFTWARE_RENDERERS.test(String(name || ""));
+
+// The WebGL renderer of this browser (the viewer's too: one GPU process draws for both), from a context
+// of its own made and let go at once (the viewer's canvases are left alone: asking one of them for a
+// context would make it one); null without WebGL.
+export function webglRenderer() {
+  try {
+    const gl = document.createElement("canvas").getContext("webgl");
+    if (!gl) return null;
+    const info = gl.getExtension("WEBGL_debug_renderer_info");
+    const name = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+    gl.getExtension("WEBGL_lose_context")?.loseContext();
+    return name;
+  } catch (_) {
+    return null;
+  }
+}
 const TORQUE_PLOT = "torque-time";
 const CURSOR_NAME = "scene-time";
 
@@ -89,7 +105,7 @@ export class SceneView {
     this.reduced = false; // asked the server for fewer updates
     this.paramsAt = -Infinity; // when a setting was last sent
     this.reducedAt = 0;
-    this.renderer = null; // the viewer's WebGL renderer, once known
+    this.renderer = null; // the browser's WebGL renderer (found when the viewer loads)
     this.software = false; // ... and whether it draws on the CPU (the viewer pauses during drags)
     this.paused = false;
     this.changedAt = -Infinity; // when a setting last changed
@@ -185,12 +201,11 @@ export class SceneView {
     frame.title = "3D view of the polisher";
     frame.src = `/scene/viewer/${encodeURIComponent(this.tab)}`;
     frame.setAttribute("loading", "eager");
-    frame.addEventListener("load", () => { // (the viewer makes its WebGL context once its script has run)
-      let tries = 0;
-      const look = setInterval(() => { this.#findRenderer(); if (this.renderer || ++tries > 40) clearInterval(look); }, 250);
-    });
     el("scene-frame-box").appendChild(frame);
     this.frame = frame;
+    this.renderer = webglRenderer();
+    this.software = softwareRenderer(this.renderer);
+    el("scene-frame-box").dataset.renderer = this.software ? "software" : "gpu";
     this.setStatus("connecting…");
   }
 
@@ -198,22 +213,6 @@ export class SceneView {
     if (!this.frame) return;
     this.frame.src = `/scene/viewer/${encodeURIComponent(this.tab)}`;
     this.awaySince = null;
-  }
-
-  // The viewer's WebGL renderer (its canvas is of this origin), once it has made its context.
-  #findRenderer() {
-    if (this.renderer || !this.frame) return;
-    try {
-      for (const canvas of this.frame.contentDocument?.querySelectorAll("canvas") ?? []) {
-        const gl = canvas.getContext("webgl2") || canvas.getContext("webgl");
-        if (!gl) continue;
-        const info = gl.getExtension("WEBGL_debug_renderer_info");
-        this.renderer = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
-        this.software = softwareRenderer(this.renderer);
-        el("scene-frame-box").dataset.renderer = this.software ? "software" : "gpu";
-        return;
-      }
-    } catch (_) { /* not loaded yet */ }
   }
 
   #sendParams() { if (this.inView) this.queue({ params: true }); else this.paramsLater = true; }
@@ -242,7 +241,6 @@ export class SceneView {
   }
 
   async #checkStatus() {
-    this.#findRenderer();
     if (!this.frame || document.hidden) return;
     try {
       const resp = await fetch(`/api/scene/${encodeURIComponent(this.tab)}?status`, { headers: { Accept: "application/json" } });
