@@ -4,12 +4,12 @@
 //
 // Only a chart drawn as plotly drew it the last time (same bars, names, colours and layout) whose bar
 // lengths, value labels and hover data change is drawn here, and only while the range plotly chose
-// holds it: every bar inside it, its label outside the bar no further out than the plot area and the
-// labels plotly drew, the bars spanning at least
-// half the range (else plotly's autorange would draw them much larger). Then each bar's path is
-// moved along the value axis, each label rewritten and set beside the bar's new end at the distance
-// plotly left, and plotly's records (values, labels, hover data, calcdata) follow, so hover, a resize
-// and an export show the new values. Anything else returns false, having changed nothing.
+// holds it: every bar inside it, each label (outside its bar) no further out than the plot area and
+// the labels of plotly's own drawing, the bars spanning at least half the range (else plotly's
+// autorange would draw them much larger). Then each bar's path is moved along the value axis, each
+// label rewritten and set beside the bar's new end at the distance plotly left, and plotly's records
+// (values, labels, hover data, calcdata) follow, so hover, a resize and an export show the new values.
+// Anything else returns false, having changed nothing.
 
 import { structureKey } from "./redraw.js";
 import { isData, sameValues } from "./inplace.js";
@@ -17,6 +17,8 @@ import { isData, sameValues } from "./inplace.js";
 const SHRINK = 0.5; // the bars must span at least this fraction of the range held
 const finite = (v) => typeof v === "number" && Number.isFinite(v);
 const round2 = (v) => Math.round(v * 100) / 100;
+// plotly's drawing (its full layout, made anew by each Plotly.react) -> how far its labels reach [px]
+const drawnReach = new WeakMap();
 
 // The bar chart `gd` (drawn from `before` = {traces, layout}) moved to `traces`, `layout`; true when done.
 export function moveBarsInPlace(gd, before, traces, layout) {
@@ -58,13 +60,16 @@ export function moveBarsInPlace(gd, before, traces, layout) {
     const at = /^translate\(([-\d.e]+),([-\d.e]+)\)$/.exec(label.getAttribute("transform") || "");
     if (!at || typeof text !== "string" || /[<&\n]/.test(text)) return false;
     // the distance plotly left between the bar's end and its label
-    const half = label.getComputedTextLength() / 2, side = Math.sign(v), gap = side * (Number(at[1]) - Number(wasEnd)) - half;
-    labels.push({ label, text, was: label.textContent, side, gap, end, y: at[2], left: Number(at[1]) - half,
-                  right: Number(at[1]) + half });
+    const half = label.getComputedTextLength() / 2, cx = Number(at[1]), side = Math.sign(v);
+    labels.push({ label, text, was: label.textContent, side, gap: side * (cx - Number(wasEnd)) - half, end,
+                  y: at[2], left: cx - half, right: cx + half });
   }
   // the labels' new widths, measured with their new texts (all written first: one layout), written back
   // when one of them would stand further out than the plot area and the labels plotly drew
-  const left = Math.min(0, ...labels.map((l) => l.left)), right = Math.max(s.w, ...labels.map((l) => l.right));
+  if (!drawnReach.has(fl)) {
+    drawnReach.set(fl, [Math.min(0, ...labels.map((l) => l.left)), Math.max(s.w, ...labels.map((l) => l.right))]);
+  }
+  const [left, right] = drawnReach.get(fl);
   for (const l of labels) if (l.text !== l.was) l.label.textContent = l.text;
   for (const l of labels) {
     const width = l.label.getComputedTextLength();
