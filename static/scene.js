@@ -8,7 +8,8 @@
 // views can follow (and lead) too.
 //
 // main() (app.js) mounts it on the explorer: it follows the explorer's store (state.subscribe) and
-// its update cycles (explorer.onUpdated), and reads the torque plot's time axis.
+// its update cycles (explorer.onUpdated), and reads the torque plot's time axis. Where the browser
+// draws WebGL in software, the viewer waits out a drag (see RUN_MS below).
 
 import { moveMarksInPlace } from "./inplace.js";
 import { PALETTE } from "./palette.js";
