@@ -188,7 +188,8 @@ def test_tornado_ranks_the_elasticities_at_the_current_point(explorer, page, art
     bars = page.evaluate("(() => { const t = document.getElementById('plot-sensitivity')._fullData[0];"
                          " return {x: [...t.x], y: [...t.y], hover: [...t.customdata]}; })()")
     sizes = [abs(v) for v in bars["x"]]
-    assert sizes == sorted(sizes, reverse=True) and len(sizes) >= 4
+    # largest first; values equal to 1e-4 (what the differences resolve) are ties, in parameter order
+    assert all(b <= a * (1 + 1e-4) for a, b in zip(sizes, sizes[1:])) and len(sizes) >= 4
     ref = local_sensitivity(Params(), ["spindle_torque"], None)
     top = max(range(len(ref.parameters)), key=lambda j: abs(ref.values[0, j]))
     assert ref.parameters[top] == "wafer.radius" and bars["y"][0] == "R"  # M_s ∝ R⁴ at the fast-pad limit
