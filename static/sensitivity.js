@@ -14,6 +14,7 @@ import { moveBarsInPlace } from "./inplace_bar.js";
 
 export const TORNADO_BARS = 12; // the largest this many are drawn; the rest are counted
 const SAMPLES = [64, 128, 256, 512, 1024, 2048, 4096];
+const STALE_MS = 200; // the tornado dims when its answer takes longer (in a drag it would flicker)
 
 // Elasticities this close (relative) are equal to what the differences resolve (their truncation error
 // is h^2 = 1e-6 times the curvature: 1/θ gives -1.000001) and to what the chart shows (a tenth of a
@@ -58,6 +59,7 @@ export class SensitivityCard {
     this.output = "spindle_torque";
     this.ready = outputs.then((list) => { this.outputs = list; });
     this.drawnKey = null;
+    this.dimTimer = null;
     this.shown = null; // the tornado as last handed to plotly or moved in place, {traces, layout}
     this.controller = null;
     this.onScreen = true;
@@ -173,15 +175,22 @@ export class SensitivityCard {
     const controller = new AbortController();
     this.controller = controller;
     this.pendingKey = key;
-    this.card.classList.add("stale");
+    clearTimeout(this.dimTimer);
+    this.dimTimer = setTimeout(() => this.card.classList.add("stale"), STALE_MS);
     this.pending = postJSON("/api/sensitivity", body, controller.signal)
       .then((answer) => { if (this.controller === controller) { this.drawnKey = key; return this.#drawTornado(answer); } })
       .catch((err) => { if (!isAbort(err)) this.#error(err); })
-      .finally(() => { if (this.controller === controller) { this.controller = null; this.pendingKey = null; } });
+      .finally(() => {
+        if (this.controller !== controller) return;
+        clearTimeout(this.dimTimer);
+        this.controller = null;
+        this.pendingKey = null;
+      });
     return this.pending;
   }
 
   #error(err) {
+    this.card.classList.add("stale"); // the chart is of an older setting
     const box = this.card.querySelector(".plot-error");
     box.hidden = false;
     box.textContent = err instanceof ApiError ? err.detail.map((d) => d.msg).join(" · ") : err.message;
