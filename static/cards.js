@@ -3,7 +3,7 @@
 
 import { decimateTraces } from "./decimate.js";
 import { exportCsv, exportJson, exportPng, exportSvg, settingsText } from "./exports.js";
-import { afterMove, moveTraces, structureKey } from "./redraw.js";
+import { afterMove, moveTraces, onRerange, structureKey } from "./redraw.js";
 import { accepts, field } from "./schema.js";
 import { sourceKey } from "./sources.js";
 
@@ -326,16 +326,7 @@ export class PlotCards {
       pristine.margin.t = t;
     }
     untabModebar(gd);
-    if (!gd.__inPlaceHook) {
-      // values drawn in place (inplace.js) leave plotly's autorange extremes from an older drawing:
-      // an autoscale, a double click or a resize then draws the plot anew from the answers held
-      gd.__inPlaceHook = true;
-      gd.on("plotly_relayout", (ev) => {
-        if (gd._inPlace && ev && Object.keys(ev).some((k) => k === "autosize" || k.endsWith("autorange"))) {
-          this.draw(def, true);
-        }
-      });
-    }
+    onRerange(gd, () => this.draw(def, true)); // drawn anew from the answers held
     if (def.after) def.after(gd, data, ctx);
     this.shown.set(def.id, { traces: all, layout: pristine, key: structureKey(all, pristine) });
   }

@@ -19,7 +19,7 @@ import { paintHeatmap } from "./inplace_heatmap.js";
 const LINEAR_OR_LOG = new Set(["linear", "log"]);
 // the positions of shapes and annotations that moveMarksInPlace may move
 export const SHAPE_AT = ["x0", "x1", "y0", "y1"], NOTE_AT = ["x", "y"];
-const finite = (v) => typeof v === "number" && Number.isFinite(v);
+export const finite = (v) => typeof v === "number" && Number.isFinite(v);
 const gap = (x, y) => !finite(x) || !finite(y);
 export const isData = (v) => Array.isArray(v) || ArrayBuffer.isView(v);
 
@@ -35,7 +35,8 @@ function plain(fd) {
     && (fd.fill === "none" || fd.fill === "tonexty") && !fd._ownFill && !fd.stackgroup;
 }
 
-const px = (ax, v) => Math.round(ax.c2p(v) * 100) / 100;
+// a value's position along an axis [px, to a hundredth]
+export const px = (ax, v) => Math.round(ax.c2p(v) * 100) / 100;
 
 // The line path in the plot area's pixels ("M x,y L x,y ..."), reversed when `rev`, or null when a
 // value is not finite (e.g. a value <= 0 on a log axis).

@@ -11,12 +11,8 @@
 // (values, labels, hover data, calcdata) follow, so hover, a resize and an export show the new values.
 // Anything else returns false, having changed nothing.
 
-import { structureKey } from "./redraw.js";
-import { isData, sameValues } from "./inplace.js";
-
-const SHRINK = 0.5; // the bars must span at least this fraction of the range held
-const finite = (v) => typeof v === "number" && Number.isFinite(v);
-const round2 = (v) => Math.round(v * 100) / 100;
+import { SHRINK, structureKey } from "./redraw.js";
+import { finite, isData, px, sameValues } from "./inplace.js";
 // plotly's drawing (its full layout, made anew by each Plotly.react) -> how far its labels reach [px]
 const drawnReach = new WeakMap();
 
@@ -41,13 +37,13 @@ export function moveBarsInPlace(gd, before, traces, layout) {
   if (lo < r0 || hi > r1 || hi - lo < SHRINK * (r1 - r0)) return false;
   const points = [...gd.querySelectorAll(".barlayer .trace.bars .point")];
   if (points.length !== cd.length) return false;
-  const base = round2(xa.c2p(0));
+  const base = px(xa, 0);
   const writes = [], labels = [];
   for (let j = 0; j < cd.length; j++) {
     const di = cd[j], v = t.x[j], bar = points[j].querySelector("path"), label = points[j].querySelector("text.bartext");
     // a bar whose value changes sign: its label moves to the other side, its colour (a new structure) too
     if (!bar || Math.sign(v) !== Math.sign(di.s) || v === 0) return false;
-    const end = round2(xa.c2p(v));
+    const end = px(xa, v);
     const drawn = /^M([-\d.]+),([-\d.]+)V([-\d.]+)H([-\d.]+)V([-\d.]+)Z$/.exec(bar.getAttribute("d") || "");
     if (!drawn || !Number.isFinite(end)) return false;
     const [, , y0, y1, wasEnd] = drawn;

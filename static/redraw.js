@@ -13,7 +13,7 @@ const DATA_KEYS = new Set(["x", "y", "z", "customdata", "text", "hovertext"]);
 const MOVING = ["y", "customdata"]; // what a move may change; any other difference redraws
 const IN_PLACE_ONLY = ["x", "z"]; // what may also change when the move is drawn in place (inplace.js)
 const PAD = 0.08; // a range set here leaves this fraction of the data span free on each side
-const SHRINK = 0.5; // the range is set again when the data span fewer than this fraction of it
+export const SHRINK = 0.5; // the range is set again when the data span fewer than this fraction of it
 
 // (the positions of shapes and annotations, SHAPE_AT and NOTE_AT, a move may change: drawn in place)
 const without = (o, keys) => Object.fromEntries(Object.entries(o).filter(([k]) => !keys.includes(k)));
@@ -37,7 +37,6 @@ function marksMoved(before, layout) {
                                     (l.annotations || []).map((m) => NOTE_AT.map((k) => m[k]))]);
   return at(before) !== at(layout);
 }
-
 
 // The range [lo, hi] of the finite values of `arrays` (with 0 when `toZero`), or null.
 function extent(arrays, toZero) {
@@ -132,7 +131,7 @@ export function moveTraces(gd, before, traces, layout) {
 
 function inPlace(gd, changed, traces) {
   if (moves.has(gd) || !drawInPlace(gd, changed, traces)) return false;
-  gd._inPlace = true; // autorange extremes are plotly's, from an older drawing (see cards.js)
+  gd._inPlace = true; // autorange extremes are plotly's, from an older drawing (see onRerange)
   return true;
 }
 
@@ -142,6 +141,17 @@ export function moveInPlace(gd, traces, changed) {
   if (!gd._fullLayout) return false;
   const ranges = rangeUpdates(gd._fullLayout, gd.layout, traces, gd._ownRanges || {});
   return ranges !== null && !Object.keys(ranges).length && inPlace(gd, changed, traces);
+}
+
+// Call `redraw()` when plotly ranges the plot `gd` anew itself (an autoscale, a double click, a resize)
+// after values were drawn in place (`gd._inPlace`): plotly's autorange extremes are from an older
+// drawing then. Registered once per plot element.
+export function onRerange(gd, redraw) {
+  if (gd.__onRerange) return;
+  gd.__onRerange = true;
+  gd.on("plotly_relayout", (ev) => {
+    if (gd._inPlace && ev && Object.keys(ev).some((k) => k === "autosize" || k.endsWith("autorange"))) redraw();
+  });
 }
 
 // plot element -> the promise of the move plotly is drawing (its transition runs in the next frames)

@@ -238,8 +238,11 @@ export class SceneView {
     this.paused = on;
     this.frame.style.visibility = on ? "hidden" : "";
     el("scene-paused-note").hidden = !on;
-    this.queue({ time: { update_rate: on ? PAUSED_RATE : (this.reduced ? REDUCED_RATE : null) } });
+    this.queue({ time: { update_rate: this.#rate() } });
   }
+
+  // The most scene updates a second to ask for (null: all of them).
+  #rate() { return this.paused ? PAUSED_RATE : this.reduced ? REDUCED_RATE : null; }
 
   async #checkStatus() {
     if (!this.frame || document.hidden) return;
@@ -428,7 +431,7 @@ export class SceneView {
     if (want !== this.reduced) {
       this.reduced = want;
       this.reducedAt = now;
-      this.queue({ time: { update_rate: want ? REDUCED_RATE : null } });
+      this.queue({ time: { update_rate: this.#rate() } });
     }
   }
 

@@ -11,6 +11,7 @@ import { fmt } from "./format.js";
 import { FONT_FAMILY, PALETTE as C } from "./palette.js";
 import { untabModebar } from "./cards.js";
 import { moveBarsInPlace } from "./inplace_bar.js";
+import { onRerange } from "./redraw.js";
 
 export const TORNADO_BARS = 12; // the largest this many are drawn; the rest are counted
 const SAMPLES = [64, 128, 256, 512, 1024, 2048, 4096];
@@ -222,6 +223,7 @@ export class SensitivityCard {
     // the bars moved in place when only their lengths changed (inplace_bar.js), else drawn anew
     if (!this.explorer.fullDraw && moveBarsInPlace(gd, this.shown, traces, layout)) {
       this.shown = { traces, layout };
+      gd._inPlace = true;
     } else {
       await this.#react(gd, traces, layout);
     }
@@ -247,14 +249,12 @@ export class SensitivityCard {
 
   async #react(gd, traces, layout) {
     this.shown = { traces, layout: JSON.parse(JSON.stringify(layout)) }; // (plotly writes its ranges into the layout)
+    gd._inPlace = false;
     await Plotly.react(gd, traces, layout, CONFIG);
     untabModebar(gd);
-    if (gd.__inPlaceHook) return;
-    // bars moved in place leave plotly's autorange extremes from an older drawing: an autoscale, a
-    // double click or a resize draws the chart anew from what it shows (new arrays: plotly recomputes)
-    gd.__inPlaceHook = true;
-    gd.on("plotly_relayout", (ev) => {
-      if (!ev || !Object.keys(ev).some((k) => k === "autosize" || k.endsWith("autorange")) || !this.shown) return;
+    // after bars moved in place, an autoscale or a resize draws the chart anew from what it shows
+    // (new arrays: plotly recomputes its extremes)
+    onRerange(gd, () => {
       const { traces: shown, layout: drawn } = this.shown;
       this.#react(gd, shown.map((t) => ({ ...t, x: [...t.x] })), JSON.parse(JSON.stringify(drawn)));
     });

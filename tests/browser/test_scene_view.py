@@ -272,39 +272,8 @@ def test_scrub_bar_torque_cursor_and_scene_clock_move_together(page, server_url)
     assert_clean(page)
 
 
-def test_a_drag_reshapes_the_scene_a_few_times_a_second_and_ends_on_its_last_setting(page, server_url):
-    # each re-shape is new geometry and a new wafer image for the viewer's GPU: during a drag of twenty
-    # settings a second the scene gets the first one at once and then the newest every 400 ms (a request
-    # in flight delays the next one further)
-    tab = open_scene(page, server_url)
-    # (as on a machine with a GPU: software WebGL, as here, pauses the viewer during a drag instead)
-    until(page, "window.cmpExplorer.scene.renderer")
-    page.evaluate("window.cmpExplorer.scene.software = false")
-    puts = []
-    page.on("request", lambda r: puts.append((time.monotonic(), json.loads(r.post_data or "{}")))
-            if r.method == "PUT" and f"/api/scene/{tab}" in r.url else None)
-    drag = """async () => {
-      const slider = document.getElementById('slider-process-pad_speed');
-      for (let i = 0; i < 30; i++) {  // 0.6 s, an input every 20 ms
-        slider.value = String(Number(slider.value) + 1);
-        slider.dispatchEvent(new Event('input', { bubbles: true }));
-        await new Promise((r) => setTimeout(r, 20));
-      }
-      return window.cmpExplorer.state.params.process.pad_speed;
-    }"""
-    t0 = time.monotonic()
-    last = page.evaluate(drag)
-    until(page, "() => !window.cmpExplorer.scene.inflight && !window.cmpExplorer.scene.pending")
-    moves = [(t, body) for t, body in puts if t >= t0 and "process" in body]
-    # (the drag takes longer than its 0.6 s while software WebGL renders the view on the same machine)
-    took = moves[-1][0] - t0
-    assert 2 <= len(moves) <= 2 + math.ceil(took / 0.4), [round(t - t0, 2) for t, _ in moves]
-    assert moves[-1][1]["process"]["pad_speed"] == pytest.approx(last)  # the last setting always goes out
-    gaps = np.diff([t for t, _ in moves])
-    assert (gaps >= 0.35).all(), gaps  # (the request's own time on top of the 400 ms)
-    assert_clean(page)
-
-
+# `n` steps of the pad-speed slider, an input every 20 ms; the setting reached and, after each step,
+# whether the viewer is hidden and the paused note shown.
 DRAG = """async (n) => {
   const slider = document.getElementById('slider-process-pad_speed');
   const seen = [];
@@ -317,6 +286,31 @@ DRAG = """async (n) => {
   }
   return { pad: window.cmpExplorer.state.params.process.pad_speed, seen };
 }"""
+
+
+def test_a_drag_reshapes_the_scene_a_few_times_a_second_and_ends_on_its_last_setting(page, server_url):
+    # each re-shape is new geometry and a new wafer image for the viewer's GPU: during a drag of twenty
+    # settings a second the scene gets the first one at once and then the newest every 400 ms (a request
+    # in flight delays the next one further)
+    tab = open_scene(page, server_url)
+    # (as on a machine with a GPU: software WebGL, as here, pauses the viewer during a drag instead)
+    until(page, "window.cmpExplorer.scene.renderer")
+    page.evaluate("window.cmpExplorer.scene.software = false")
+    puts = []
+    page.on("request", lambda r: puts.append((time.monotonic(), json.loads(r.post_data or "{}")))
+            if r.method == "PUT" and f"/api/scene/{tab}" in r.url else None)
+    t0 = time.monotonic()
+    last = page.evaluate(DRAG, 30)["pad"]  # 0.6 s, an input every 20 ms
+    until(page, "() => !window.cmpExplorer.scene.inflight && !window.cmpExplorer.scene.pending")
+    moves = [(t, body) for t, body in puts if t >= t0 and "process" in body]
+    # (the drag takes longer than its 0.6 s while software WebGL renders the view on the same machine)
+    took = moves[-1][0] - t0
+    assert 2 <= len(moves) <= 2 + math.ceil(took / 0.4), [round(t - t0, 2) for t, _ in moves]
+    assert moves[-1][1]["process"]["pad_speed"] == pytest.approx(last)  # the last setting always goes out
+    gaps = np.diff([t for t, _ in moves])
+    assert (gaps >= 0.35).all(), gaps  # (the request's own time on top of the 400 ms)
+    assert_clean(page)
+
 
 
 def test_in_software_webgl_a_drag_pauses_the_viewer_and_it_comes_back_at_the_last_setting(page, server_url):
