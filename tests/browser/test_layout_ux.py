@@ -209,5 +209,51 @@ def test_sections_shortcuts_help_and_tab_stops(explorer, page, artifacts_dir):
         .filter(e => e.tabIndex >= 0 && !e.disabled && e.offsetParent !== null).length""")
     assert stops <= 4, stops
     assert page.evaluate("[...document.querySelectorAll('.modebar-btn')].every(b => b.tabIndex === -1)")
-    assert page.get_attribute("#scene-frame", "title") or page.locator("#scene-frame").count() == 0
+    # (the viewer's frame, where it is loaded: in software WebGL only once the page has rested)
+    assert page.locator("#scene-frame").count() == 0 or page.get_attribute("#scene-frame", "title")
     page.problems.assert_none()
+
+
+HEADLINE_GEOMETRY = """() => {
+  const r = (s) => { const e = typeof s === 'string' ? document.querySelector(s) : s;
+                     const b = e.getBoundingClientRect();
+                     return [Math.round(b.x * 10) / 10, Math.round(b.y * 10) / 10,
+                             Math.round(b.width * 10) / 10, Math.round(b.height * 10) / 10]; };
+  const cells = [...document.querySelectorAll('#methods-table th, #methods-table td')];
+  return { headline: r('#headline'), table: r('#methods-table'), plots: r('#plots'),
+           readouts: [...document.querySelectorAll('#headline .readout')].map(r),
+           clipped: cells.filter((c) => c.scrollWidth > c.clientWidth).map((c) => c.textContent),
+           rows: [...document.querySelectorAll('#methods-table tr')].map((t) => r(t)[3]),
+           text: document.querySelector('#methods-table tbody').textContent };
+}"""
+
+
+@pytest.mark.parametrize("size, query", [("laptop", ""), ("projector", ""),
+                                         ("projector", "lesson=relative-velocity")])
+def test_the_headline_holds_still_while_its_numbers_change_length(explorer, page, size, query):
+    # numbers of another length (a drag through pressures and pad speeds) must not move the page: a
+    # table row that wraps to two lines moves everything below it, and at the projector size it moved
+    # the 3D view into sight and out again during a drag
+    w, h = SIZES[size]
+    page.set_viewport_size({"width": w, "height": h})
+    explorer.open(query)
+    first = page.evaluate(HEADLINE_GEOMETRY)
+    assert first["clipped"] == [] and len(set(first["rows"][1:])) == 1, first
+    seen = {first["text"]}
+    # slider positions (as a drag leaves them) of the pressure and the pad speed, where they are shown
+    moves = [(k, pos) for k in ("pressure", "pad_speed") for pos in ("min", "max", "mid")]
+    for key, pos in moves:
+        slider = f"#slider-process-{key}"
+        if not page.locator(slider).is_visible():
+            continue
+        page.evaluate("""([s, pos]) => { const e = document.querySelector(s);
+          e.value = pos === 'mid' ? String((Number(e.min) + Number(e.max)) / 2) : e[pos];
+          e.dispatchEvent(new Event('input', { bubbles: true })); }""", [slider, pos])
+        assert explorer.settle()["ok"], (key, pos)
+        now = page.evaluate(HEADLINE_GEOMETRY)
+        seen.add(now["text"])
+        assert now["clipped"] == [], (key, pos, now)
+        for part in ("headline", "table", "plots", "readouts", "rows"):
+            assert now[part] == first[part], (key, pos, part, now[part], first[part])
+    lengths = {len(t) for t in seen}
+    assert len(lengths) >= 3, seen  # the numbers did change length
