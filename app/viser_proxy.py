@@ -22,6 +22,12 @@ keyboard focus, which an embedded view never has while someone works the
 sliders; the page is therefore served with ``document.hasFocus()`` answering
 true, so the view reconnects by itself (every second) after a drop.
 
+Where WebGL runs in software, each frame the viewer draws holds the page's own
+thread (the page reads the frame back from the GPU process, 35 to 140 ms here);
+the page then opens the viewer with ``?maxfps=10&antialias=0``, and the page is
+served with ``requestAnimationFrame`` giving at most that many frames a second
+and WebGL contexts without multisampling.
+
 A tab has one live viewer: viser's scene of a tab is drawn for one client, so a
 second viewer of the same tab (the page opened twice under one tab id) closes
 the first with :data:`REPLACED_CODE` and a reason instead of leaving it to
@@ -68,11 +74,28 @@ _EMBED_SHIM = (b"<script>/* embedded 3D view: reconnect after a drop without wai
                b"Document.prototype.hasFocus=function(){return replaced?own.call(this):true;};"
                b"window.WebSocket=new Proxy(window.WebSocket,{construct:function(T,args){"
                b"var ws=Reflect.construct(T,args);ws.addEventListener('close',function(e){"
-               b"replaced=e.code===%d;});return ws;}});})();</script>" % REPLACED_CODE)
+               b"replaced=e.code===%d;});return ws;}});})();</script>" % REPLACED_CODE
+               # ?maxfps=N: animation frames (in which the viewer draws) at most N a second, the
+               # other requests for a frame waiting for the next one due; ?antialias=0: WebGL without
+               # multisampling. The page asks for both where WebGL runs in software (static/scene.js).
+               + b"<script>/* embedded 3D view: frame cap and antialiasing the page asked for */(function(){"
+               b"var q=new URLSearchParams(location.search),fps=Number(q.get('maxfps'));"
+               b"if(q.get('antialias')==='0'){var gc=HTMLCanvasElement.prototype.getContext;"
+               b"HTMLCanvasElement.prototype.getContext=function(kind,attrs){"
+               b"if(/^(experimental-)?webgl/.test(kind))attrs=Object.assign({},attrs,{antialias:false});"
+               b"return gc.call(this,kind,attrs);};}"
+               b"if(!(fps>0&&fps<60))return;var raf=window.requestAnimationFrame.bind(window),"
+               b"gap=1000/fps,last=-1e9,queue=new Map(),next=1,asked=false;"
+               b"function tick(t){asked=false;if(t-last<gap-4){asked=true;raf(tick);return;}last=t;"
+               b"var due=queue;queue=new Map();due.forEach(function(cb){try{cb(t);}catch(err){"
+               b"setTimeout(function(){throw err;});}});}"
+               b"window.requestAnimationFrame=function(cb){var id=next++;queue.set(id,cb);"
+               b"if(!asked){asked=true;raf(tick);}return id;};"
+               b"window.cancelAnimationFrame=function(id){queue.delete(id);};})();</script>")
 
 
 def client_page() -> bytes:
-    """viser's client page with the reconnect shim as the first script of its head."""
+    """viser's client page with the shims (reconnect, frame cap) as the first scripts of its head."""
     html = VISER_CLIENT.read_bytes()
     head = html.find(b"<head>")
     if head < 0:

@@ -37,10 +37,22 @@ const RETRY_MS = 30000;
 // can hold up for seconds, and the viewer re-shapes its scene on the page's own thread (a third of a
 // second in software). There a setting goes to the scene RUN_MS after it changed; when a second one
 // comes sooner (a drag), the viewer is paused (hidden, asking for PAUSED_RATE updates a second) until
-// RESUME_MS after the last change, and then shown re-shaped to the newest setting.
+// RESUME_MS after the last change, and then shown re-shaped to the newest setting. The viewer's start
+// (the client's script, the scene, the shaders) holds the page's thread for about a second: it is first
+// loaded once the page has rested LOAD_REST_MS after it opened and after the last change, and a drag
+// while it starts (until it has connected, asked every START_POLL_MS, and FIRST_DRAW_MS more for its
+// first frames) stops it, to be loaded again after the next rest.
 const RUN_MS = 300;
 const RESUME_MS = 600;
+const LOAD_REST_MS = 1500;
+const START_POLL_MS = 300;
+const FIRST_DRAW_MS = 1000;
 const PAUSED_RATE = 0.5;
+// There, too, every frame the viewer draws holds the page's thread until the GPU process has drawn it
+// (35 to 140 ms a frame at 1072 x 522 with SwiftShader): the viewer draws at most SOFTWARE_FPS frames a
+// second (the scene sends as many updates), without multisampling, and lit by lamps without the
+// environment map (two thirds of a frame's work).
+const SOFTWARE_FPS = 10;
 const SOFTWARE_RENDERERS = /swiftshader|llvmpipe|softpipe|software|basic render/i;
 
 // Whether a WebGL renderer string names a renderer that draws on the CPU.
@@ -94,7 +106,10 @@ export class SceneView {
     this.userPlaying = true;
     this.inView = false;
     this.paramsLater = false; // a setting changed while out of sight, not yet sent
-    this.view = { color_by: "speed", arrows: true, units: explorer.state.units }; // units: of the legend
+    this.renderer = webglRenderer(); // the browser's WebGL renderer ...
+    this.software = softwareRenderer(this.renderer); // ... and whether it draws on the CPU
+    // units: of the legend; environment: the room's reflections (left out in software WebGL)
+    this.view = { color_by: "speed", arrows: true, units: explorer.state.units, environment: !this.software };
     this.pending = null; // body parts waiting to be pushed
     this.scheduled = false;
     this.inflight = null;
@@ -106,10 +121,11 @@ export class SceneView {
     this.reduced = false; // asked the server for fewer updates
     this.paramsAt = -Infinity; // when a setting was last sent
     this.reducedAt = 0;
-    this.renderer = null; // the browser's WebGL renderer (found when the viewer loads)
-    this.software = false; // ... and whether it draws on the CPU (the viewer pauses during drags)
     this.paused = false;
-    this.changedAt = -Infinity; // when a setting last changed
+    this.changedAt = performance.now(); // when a setting last changed (or the page opened)
+    this.loadTimer = null;
+    this.connectedAt = null; // when the page learnt that the viewer it loaded has connected
+    this.stops = 0; // starts of the viewer stopped by a drag
     this.resumeTimer = null;
     this.fps = null; // frames per second of this page, measured
     this.rafCount = 0;
@@ -197,23 +213,36 @@ export class SceneView {
 
   #load() {
     if (this.frame) return;
+    const rest = this.software ? this.changedAt + LOAD_REST_MS - performance.now() : 0;
+    if (rest > 0) { // software WebGL: not while the settings move (RUN_MS above)
+      el("scene-paused-note").hidden = false;
+      clearTimeout(this.loadTimer);
+      this.loadTimer = setTimeout(() => { if (this.inView) this.#load(); }, rest); // (else when back in sight)
+      return;
+    }
+    el("scene-paused-note").hidden = true;
     const frame = document.createElement("iframe");
     frame.id = "scene-frame";
     frame.title = "3D view of the polisher";
-    frame.src = `/scene/viewer/${encodeURIComponent(this.tab)}`;
+    frame.src = this.#viewerUrl();
     frame.setAttribute("loading", "eager");
     el("scene-frame-box").appendChild(frame);
     this.frame = frame;
-    this.renderer = webglRenderer();
-    this.software = softwareRenderer(this.renderer);
+    this.#watchStart(frame);
     el("scene-frame-box").dataset.renderer = this.software ? "software" : "gpu";
     this.setStatus("connecting…");
   }
 
   reload() {
     if (!this.frame) return;
-    this.frame.src = `/scene/viewer/${encodeURIComponent(this.tab)}`;
+    this.frame.src = this.#viewerUrl();
     this.awaySince = null;
+  }
+
+  // The viewer page; in software WebGL with its frame cap and without multisampling (app/viser_proxy.py).
+  #viewerUrl() {
+    const url = `/scene/viewer/${encodeURIComponent(this.tab)}`;
+    return this.software ? `${url}?maxfps=${SOFTWARE_FPS}&antialias=0` : url;
   }
 
   #sendParams() { if (this.inView) this.queue({ params: true }); else this.paramsLater = true; }
@@ -221,9 +250,14 @@ export class SceneView {
   // A setting changed. In software WebGL it is held back (returns true) until the changes stop: the
   // second change of a run pauses the viewer until then.
   #heldBack() {
-    if (!this.software || !this.frame) return false;
+    if (!this.software) return false;
     const now = performance.now(), run = now - this.changedAt < RUN_MS;
     this.changedAt = now;
+    if (this.frame && run && this.starting) this.#stopStart();
+    if (!this.frame) { // not loaded (see #load): the viewer starts with the newest setting
+      if (this.inView) this.#load();
+      return false;
+    }
     if (run && !this.paused) this.#pause(true);
     clearTimeout(this.resumeTimer);
     this.resumeTimer = setTimeout(() => {
@@ -234,6 +268,36 @@ export class SceneView {
     return true;
   }
 
+  // The viewer is starting from its load until it has connected (a new connect of the tab) and
+  // FIRST_DRAW_MS more.
+  get starting() {
+    if (!this.frame) return false;
+    return this.connectedAt === null || performance.now() - this.connectedAt < FIRST_DRAW_MS;
+  }
+
+  async #watchStart(frame) {
+    this.connectedAt = null;
+    const before = this.server ? this.server.connects : 0;
+    while (this.frame === frame && this.connectedAt === null) {
+      await new Promise((resolve) => setTimeout(resolve, START_POLL_MS));
+      await this.#checkStatus();
+      if (this.frame === frame && this.server && this.server.connected && this.server.connects > before) {
+        this.connectedAt = performance.now();
+      }
+    }
+  }
+
+  // A drag began while the viewer was starting: it goes, and comes back after the next rest.
+  #stopStart() {
+    clearTimeout(this.resumeTimer);
+    this.resumeTimer = null;
+    if (this.paused) this.#pause(false); // (the scene's rate back to the viewer's)
+    this.frame.remove();
+    this.frame = null;
+    this.stops += 1;
+    this.setStatus("waiting for the settings to rest");
+  }
+
   #pause(on) {
     this.paused = on;
     this.frame.style.visibility = on ? "hidden" : "";
@@ -242,7 +306,11 @@ export class SceneView {
   }
 
   // The most scene updates a second to ask for (null: all of them).
-  #rate() { return this.paused ? PAUSED_RATE : this.reduced ? REDUCED_RATE : null; }
+  #rate() {
+    if (this.paused) return PAUSED_RATE;
+    if (this.reduced) return REDUCED_RATE;
+    return this.software ? SOFTWARE_FPS : null;
+  }
 
   async #checkStatus() {
     if (!this.frame || document.hidden) return;
@@ -251,7 +319,8 @@ export class SceneView {
       if (!resp.ok) return;
       const s = await resp.json();
       this.server = s;
-      const live = `live · ${Math.round(s.frame_rate || 0)} updates/s${this.reduced ? " (reduced: slow rendering)" : ""}`;
+      const why = this.reduced ? " (reduced: slow rendering)" : this.software ? " (WebGL in software)" : "";
+      const live = `live · ${Math.round(s.frame_rate || 0)} updates/s${why}`;
       this.setStatus(s.connected ? live : "reconnecting…");
       if (s.connected) this.awaySince = null;
       else if (this.awaySince === null) this.awaySince = performance.now();
@@ -314,7 +383,7 @@ export class SceneView {
 
   #timeBody() {
     return { playing: this.#effectivePlaying(), slow_motion: this.clock.slow, t: this.clock.now(),
-             t_end: this.clock.tEnd };
+             t_end: this.clock.tEnd, update_rate: this.#rate() };
   }
 
   // ----------------------------------------------------------------- the clock

@@ -300,7 +300,7 @@ def _put(client, tab, body):
 EXPECTED = ["/pad/belt", "/pad/grooves", "/pad/rollers/front", "/pad/rollers/rear", "/pad/trajectory",
             "/pad/bands", "/platen", "/platen/disk", "/orbital_pad", "/wafer", "/wafer/face", "/wafer/arrows",
             "/wafer/stick_point", "/carrier", "/carrier/ring", "/conditioner/disk", "/conditioner/arm",
-            "/conditioner/rail", "/legend"]
+            "/conditioner/rail", "/legend", "/lighting/fill"]
 
 
 def test_viewer_page_is_the_installed_viser_client(client):
@@ -412,6 +412,52 @@ def test_the_legend_follows_the_pages_unit_system(client):
         _put(client, tab, {"view": {"color_by": "force"}})
         assert _nodes(client, tab)["/legend"]["text"].endswith(" psi")
     assert client.put(f"/api/scene/{tab}", json={"view": {"units": "imperial"}}).status_code == 422
+
+
+def _environment_messages(ws, after=8, frames=120) -> list[dict]:
+    """The environment-map messages among a playing scene's next viser frames: read until the first
+    one and ``after`` frames more (or ``frames`` in all)."""
+    found, left = [], after
+    for _ in range(frames):
+        msgs = decode_frame(ws.receive_bytes())
+        found += [m for m in msgs if m.get("type") == "EnvironmentMapMessage"]
+        if found or not after:
+            left -= 1
+            if left < 0:
+                break
+    return found
+
+
+def test_the_lighting_is_the_rooms_reflections_or_lamps_only_per_tab(client):
+    # the room's reflections (an environment map) by default; a page that draws WebGL in software asks
+    # for lamps only (view.environment false), with a sky light in the room's place, for its tab only
+    tab = "tab-light"  # (playing: the scene sends frames all the time)
+    _put(client, tab, {"time": {"playing": True}})
+    with viewer(client, tab) as ws:
+        env = _environment_messages(ws)
+        assert len(env) == 1 and env[0]["hdri_data"]
+        assert env[0]["environment_intensity"] == pytest.approx(0.45)
+        assert not _nodes(client, tab)["/lighting/fill"]["visible"]
+        state = _put(client, tab, {"view": {"environment": False}})
+        assert state["view"]["environment"] is False
+        env = _environment_messages(ws)
+        assert len(env) == 1 and env[0]["hdri_data"] is None
+        assert _nodes(client, tab)["/lighting/fill"]["visible"]
+        _put(client, tab, {"view": {"environment": False, "arrows": False}})  # unchanged: not sent again
+        assert _environment_messages(ws, after=0, frames=10) == []
+        _put(client, tab, {"view": {"environment": True}})
+        env = _environment_messages(ws)
+        assert len(env) == 1 and env[0]["hdri_data"]
+        assert not _nodes(client, tab)["/lighting/fill"]["visible"]
+    # a tab that asks for lamps before its viewer connects never gets the map (30 to 130 KB)
+    other = "tab-lamps"
+    _put(client, other, {"view": {"environment": False}, "time": {"playing": True}})
+    with viewer(client, other) as ws:
+        env = _environment_messages(ws)
+        assert env and all(m["hdri_data"] is None for m in env)
+        assert _nodes(client, other)["/lighting/fill"]["visible"]
+    r = client.put(f"/api/scene/{other}", json={"view": {"environment": "no"}})
+    assert r.status_code == 422 and "environment" in r.text
 
 
 def test_tool_kinds_switch_what_is_shown_without_rebuilding(client):

@@ -27,20 +27,25 @@ FACE_PIXELS = 96  # resolution of the wafer-face image
 @dataclass(frozen=True)
 class ViewOptions:
     """What the wafer face shows: ``color_by`` "speed" (|v_r|) or "force" (p h(|v_r|)), the arrows, and
-    the unit system of its legend (``units`` "si": m/s and kPa, "eng": ft/min and psi, as the page)."""
+    the unit system of its legend (``units`` "si": m/s and kPa, "eng": ft/min and psi, as the page);
+    and whether a room's reflections light the scene (``environment``; false: lamps only, a third of
+    the work of a frame where WebGL runs in software)."""
 
     color_by: str = "speed"
     arrows: bool = True
     units: str = "si"
+    environment: bool = True
 
     def __post_init__(self):
         if self.color_by not in COLOR_MODES:
             allowed = "one of " + ", ".join(repr(m) for m in COLOR_MODES)
             raise ParameterError("view.color_by", f"got {self.color_by!r}; allowed: {allowed}",
                                  value=self.color_by, allowed=allowed)
-        if not isinstance(self.arrows, bool):
-            raise ParameterError("view.arrows", f"expected true or false, got {self.arrows!r}",
-                                 value=self.arrows, allowed="true or false")
+        for name in ("arrows", "environment"):
+            value = getattr(self, name)
+            if not isinstance(value, bool):
+                raise ParameterError(f"view.{name}", f"expected true or false, got {value!r}",
+                                     value=value, allowed="true or false")
         if self.units not in LEGEND_UNITS:
             raise ParameterError("view.units", f"got {self.units!r}; allowed: one of "
                                  + ", ".join(repr(u) for u in LEGEND_UNITS), value=self.units,

@@ -87,7 +87,6 @@ class SceneManager:
                 server.gui.main_panel.minimize()
                 server.initial_camera.position = (0.3, -0.66, 0.48)
                 server.initial_camera.look_at = (-0.06, 0.0, -0.07)
-                server.scene.configure_environment_map(environment_intensity=0.45)
                 # no shadow maps: a second render pass per frame, costly where WebGL runs in software
                 server.scene.configure_default_lights(enabled=True, cast_shadow=False)
                 server.on_client_connect(self._on_connect)

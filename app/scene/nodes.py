@@ -9,7 +9,7 @@ adds them; its other fields are what :meth:`~Part.apply` keeps for
   view options, sending only what changed since the last call;
 - ``frame(t)`` moves what moves to scene time t [s], every animation frame.
 
-:class:`World` holds the six parts of one client and runs each step over all of
+:class:`World` holds the seven parts of one client and runs each step over all of
 them; the session batches every step in ``client.atomic()``. Node tree::
 
     /pad (/belt /grooves /rollers/front /rollers/rear)   BeltNode: linear tool, belt of length L
@@ -19,6 +19,7 @@ them; the session batches every step in ``client.atomic()``. Node tree::
     /carrier (/ring /spokes /spindle /notch)             CarrierNode: turning at omega
     /conditioner (/rail /pivot /arm /post /disk)         ConditionerNode: sweeping with period T_c,
     /pad/trajectory /pad/bands                           and its trail and conditioned bands on the belt
+    /lighting/fill                                       LightingNode: environment map or a sky light
 """
 
 from __future__ import annotations
@@ -65,6 +66,12 @@ from .meshes import (
 
 if TYPE_CHECKING:
     import viser
+
+#: The room whose reflections light the scene (viser's preset), and how strongly [-].
+ENVIRONMENT = "warehouse"
+ENVIRONMENT_INTENSITY = 0.45
+#: The sky light that stands in for the room without them [-].
+FILL_INTENSITY = 1.2
 
 
 class Changes:
@@ -492,6 +499,39 @@ class ConditionerNode(Part):
 
 # --------------------------------------------------------------------------- one client's scene
 @dataclass
+class LightingNode(Part):
+    """The light: the reflections of a room (an environment map) with viser's lamps, or the lamps with a
+    sky light standing in for the room (``view.environment`` false).
+
+    The environment map is two thirds of the work of a frame where WebGL runs in software (measured
+    with SwiftShader: 140 against 48 ms a frame at 1072 x 522 pixels); the page asks for the lamps
+    there.
+    """
+
+    fill: viser.HemisphereLightHandle
+    scene: Any = _state()
+    changes: Changes = _changes()
+
+    @classmethod
+    def build(cls, scene: viser.SceneApi, params: Params, view: ViewOptions) -> LightingNode:
+        node = cls(fill=scene.add_light_hemisphere("/lighting/fill", sky_color=(255, 255, 255),
+                                                   ground_color=(150, 150, 160), intensity=FILL_INTENSITY,
+                                                   visible=not view.environment))
+        node.scene = scene
+        return node
+
+    def apply(self, params: Params, view: ViewOptions, layout: SceneLayout) -> None:
+        if self.changes("environment", view.environment):
+            # one client's environment (its scene API), sent only when it changes: each sends the map
+            self.scene.configure_environment_map(hdri=ENVIRONMENT if view.environment else None,
+                                                 environment_intensity=ENVIRONMENT_INTENSITY)
+            self.fill.visible = not view.environment
+
+    def frame(self, t: float) -> None:
+        pass
+
+
+@dataclass
 class World:
     """The parts of one client's scene, built once; every step runs over all of them."""
 
@@ -501,6 +541,7 @@ class World:
     wafer: WaferNode
     carrier: CarrierNode
     conditioner: ConditionerNode
+    lighting: LightingNode
     layout: SceneLayout | None = _state()  # of the parameters last applied
 
     @classmethod
@@ -509,11 +550,13 @@ class World:
         return cls(belt=BeltNode.build(scene, params, view), platen=PlatenNode.build(scene, params, view),
                    orbital_pad=OrbitalPadNode.build(scene, params, view),
                    wafer=WaferNode.build(scene, params, view), carrier=CarrierNode.build(scene, params, view),
-                   conditioner=ConditionerNode.build(scene, params, view))
+                   conditioner=ConditionerNode.build(scene, params, view),
+                   lighting=LightingNode.build(scene, params, view))
 
     def parts(self) -> tuple[Part, ...]:
         """The parts, in the order they were built."""
-        return (self.belt, self.platen, self.orbital_pad, self.wafer, self.carrier, self.conditioner)
+        return (self.belt, self.platen, self.orbital_pad, self.wafer, self.carrier, self.conditioner,
+                self.lighting)
 
     def apply(self, params: Params, view: ViewOptions) -> None:
         """Re-shape and recolour every part for new parameters or view options."""

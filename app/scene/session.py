@@ -15,7 +15,7 @@ import math
 import threading
 import time
 from collections import deque
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -217,8 +217,7 @@ class SceneSession:
                 "slow_motion": self.clock.slow_motion, "t_end": self.clock.t_end,
                 "update_rate": self.update_rate,
                 "tool_kind": self.params.tool.kind,
-                "view": {"color_by": self.view.color_by, "arrows": self.view.arrows,
-                         "units": self.view.units},
+                "view": asdict(self.view),
                 "frames": self.frames, "frame_rate": fps,
                 "frame_ms": 1e3 * float(np.mean(cost)) if cost else None,
                 "build_ms": None if self.built_at is None else 1e3 * self.built_at,

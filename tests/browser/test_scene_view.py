@@ -62,6 +62,7 @@ def open_scene(page, url: str, query: str = "") -> str:
     while not api(url, f"/api/scene/{tab}")["connected"]:
         assert time.monotonic() < deadline, "the 3D viewer did not connect"
         time.sleep(0.2)
+    until(page, "!window.cmpExplorer.scene.starting")  # (a drag would stop a viewer still starting)
     # (viser's notice about software WebGL stays in a corner: Playwright's frame locators evaluate
     # strings, which the viewer's Content-Security-Policy refuses, so the test leaves the frame alone)
     return tab
@@ -109,12 +110,14 @@ def test_the_3d_view_renders_the_machine_and_the_server_holds_its_nodes(page, se
     assert set(EXPECTED) <= set(nodes)
     assert nodes["/pad/belt"]["visible"] and not nodes["/platen"]["visible"]
     state = api(server_url, f"/api/scene/{tab}")
-    # animating: every update, or as many as a page that renders slowly (software WebGL) asked for
+    # animating: every update with a GPU; in software WebGL (as here) the viewer's 10 frames a second,
+    # or 4 where even so the page's own frames come slowly
     assert state["playing"], state
     if state["update_rate"] is None:
+        assert not page.evaluate("window.cmpExplorer.scene.software")
         assert state["frame_rate"] >= 20, state
     else:
-        assert page.evaluate("window.cmpExplorer.scene.fps") < 40
+        assert page.evaluate("window.cmpExplorer.scene.software") and state["update_rate"] in (4, 10), state
         assert state["frame_rate"] >= 0.5 * state["update_rate"], state
     assert_clean(page)
 
@@ -281,8 +284,8 @@ DRAG = """async (n) => {
     slider.value = String(Number(slider.value) + 1);
     slider.dispatchEvent(new Event('input', { bubbles: true }));
     await new Promise((r) => setTimeout(r, 20));
-    seen.push([document.getElementById('scene-frame').style.visibility,
-               document.getElementById('scene-paused-note').hidden]);
+    const frame = document.getElementById('scene-frame');  // (null: not loaded)
+    seen.push([frame ? frame.style.visibility : null, document.getElementById('scene-paused-note').hidden]);
   }
   return { pad: window.cmpExplorer.state.params.process.pad_speed, seen };
 }"""
@@ -356,9 +359,79 @@ def test_in_software_webgl_a_drag_pauses_the_viewer_and_it_comes_back_at_the_las
     until(page, "() => !window.cmpExplorer.scene.inflight && !window.cmpExplorer.scene.pending")
     moves = [b for _, b in puts if "process" in b]
     assert 1 <= len(moves) <= k and moves[-1]["process"]["pad_speed"] == pytest.approx(drag["pad"])
-    # (the rate the page asks for otherwise: all, or fewer where its own frames come slowly)
-    rate = 4 if page.evaluate("window.cmpExplorer.scene.reduced") else None
+    # (the rate the page asks for otherwise in software WebGL: the viewer's 10 frames a second, or 4
+    # where even so its own frames come slowly)
+    rate = 4 if page.evaluate("window.cmpExplorer.scene.reduced") else 10
     rates = [b["time"]["update_rate"] for _, b in puts if "update_rate" in b.get("time", {})]
     assert rates[-2:] == [0.5, rate]
     assert api(server_url, f"/api/scene/{tab}")["update_rate"] == rate
+    assert_clean(page)
+
+
+VIEWER_FRAMES = """async (ms) => {  // animation frames the viewer's page gets in `ms` [ms]
+  const w = document.getElementById('scene-frame').contentWindow;
+  let n = 0, on = true;
+  const tick = () => { n += 1; if (on) w.requestAnimationFrame(tick); };
+  w.requestAnimationFrame(tick);
+  await new Promise((r) => setTimeout(r, ms));
+  on = false;
+  return n;
+}"""
+
+
+def test_in_software_webgl_the_viewer_draws_ten_frames_a_second_lit_by_lamps(page, server_url):
+    # each frame the viewer draws holds the page until the GPU process has drawn it (software WebGL,
+    # as here): the viewer is opened with a frame cap and without multisampling, and lit without the
+    # environment map, its costliest part
+    tab = open_scene(page, server_url)
+    assert page.evaluate("window.cmpExplorer.scene.software")
+    src = page.get_attribute("#scene-frame", "src")
+    assert src.endswith(f"/scene/viewer/{tab}?maxfps=10&antialias=0"), src
+    state = api(server_url, f"/api/scene/{tab}")
+    assert state["view"]["environment"] is False and state["update_rate"] == 10
+    assert api(server_url, f"/api/scene/{tab}/nodes")["nodes"]["/lighting/fill"]["visible"]
+    # the cap: about 10 animation frames a second in the viewer (60 without it), 60 in the page
+    frames = page.evaluate(VIEWER_FRAMES, 2000)
+    assert 8 <= frames <= 22, frames
+    # the viewer's WebGL context: no multisampling
+    attrs = page.evaluate("""() => { const d = document.getElementById('scene-frame').contentDocument;
+      const c = [...d.querySelectorAll('canvas')].map((x) => x.getContext('webgl2') || x.getContext('webgl'))
+        .find(Boolean); return c && c.getContextAttributes(); }""")
+    assert attrs is not None and attrs["antialias"] is False
+    _, stats = rendered(page)  # (and it draws the machine, lit)
+    assert stats["drawn"] > 0.15 and stats["colours"] > 150, stats
+    assert_clean(page)
+
+
+def test_in_software_webgl_the_viewer_loads_once_the_settings_rest(page, server_url):
+    # the viewer's start (its script, the scene, the shaders) holds the page's thread for about a second
+    # in software WebGL: a drag right after the page opened, or while the viewer starts, is not slowed
+    # by it
+    puts = []
+    page.on("request", lambda r: puts.append(json.loads(r.post_data or "{}"))
+            if r.method == "PUT" and "/api/scene/" in r.url else None)
+    ExplorerPage(page, server_url).open("")
+    until(page, "Boolean(window.cmpExplorer && window.cmpExplorer.scene && window.cmpExplorer.last)")
+    page.locator("#scene-3d").scroll_into_view_if_needed()
+    drag = page.evaluate(DRAG, 40)
+    # not loaded while the slider moves (the note says why), from the fifth step on at the latest
+    assert all(v == [None, False] for v in drag["seen"][4:]), drag["seen"]
+    tab = page.evaluate("window.cmpExplorer.scene.tab")
+    until(page, "Boolean(document.getElementById('scene-frame'))"
+                " && document.getElementById('scene-paused-note').hidden")
+    # a drag while it starts (not connected yet) stops it; it is loaded again after the next rest
+    assert page.evaluate("window.cmpExplorer.scene.starting")
+    again = page.evaluate(DRAG, 10)
+    assert again["seen"][-1] == [None, False], again["seen"]
+    assert page.evaluate("window.cmpExplorer.scene.stops") == 1
+    until(page, "Boolean(document.getElementById('scene-frame'))"
+                " && document.getElementById('scene-paused-note').hidden")
+    deadline = time.monotonic() + 60
+    while not api(server_url, f"/api/scene/{tab}")["connected"]:
+        assert time.monotonic() < deadline, "the 3D viewer did not connect"
+        time.sleep(0.2)
+    # the scene has the last drag's last setting
+    until(page, "() => !window.cmpExplorer.scene.inflight && !window.cmpExplorer.scene.pending")
+    moves = [b for b in puts if "process" in b]
+    assert moves and moves[-1]["process"]["pad_speed"] == pytest.approx(again["pad"])
     assert_clean(page)

@@ -40,6 +40,10 @@ class SceneViewOptions(BaseModel):
     units: Literal["si", "eng"] | None = Field(
         None, description="Units of the wafer-face legend: SI (m/s, kPa) or the page's engineering units "
                           "(ft/min, psi); null: unchanged.")
+    environment: bool | None = Field(
+        None, description="Light the scene with a room's reflections (an environment map) and lamps "
+                          "(true), or with lamps only (false: a third of the work of a frame where WebGL "
+                          "runs in software); null: unchanged.")
 
 
 class SceneTimeOptions(BaseModel):
