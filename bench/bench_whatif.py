@@ -20,7 +20,15 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import cmpmodel  # noqa: E402
-from cmpmodel import LocalEngine, Params, local_sensitivity, sobol, steady_torques, sweep  # noqa: E402
+from cmpmodel import (  # noqa: E402
+    LocalEngine,
+    Params,
+    local_sensitivity,
+    sensitivity,  # noqa: E402
+    sobol,
+    steady_torques,
+    sweep,
+)
 
 
 def best_of(fn, repeat=5):
@@ -64,6 +72,20 @@ def bench_local() -> None:
     t = best_of(lambda: local_sensitivity(p, outputs), repeat=7)
     print(f"local sensitivity, {len(r.parameters)} parameters x 3 outputs: {t * 1e3:8.1f} ms   "
           "(target <= 50 ms)")
+    # the tornado of lesson 8: the roller ripple reads 12 of the 34 parameters (cmpmodel.reads); the
+    # baseline evaluates every parameter's difference, as before the trace
+    one = ["roller_ripple"]
+    r = local_sensitivity(p, one)
+    traced = best_of(lambda: local_sensitivity(p, one), repeat=15)
+    keep = sensitivity._traced
+    sensitivity._traced = lambda output: False
+    try:
+        every = best_of(lambda: local_sensitivity(p, one), repeat=15)
+    finally:
+        sensitivity._traced = keep
+    print(f"local sensitivity of the roller ripple, {r.evaluations} runs: {traced * 1e3:6.2f} ms; every "
+          f"parameter evaluated ({1 + 2 * len(r.parameters)} runs): {every * 1e3:6.2f} ms; "
+          f"ratio {traced / every:.2f}")
 
 
 def bench_sobol() -> None:

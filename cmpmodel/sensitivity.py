@@ -27,6 +27,7 @@ import numpy as np
 
 from .errors import ParameterError
 from .params import Params, ParamSpec
+from .reads import parameters_read
 from .sweeps import check_params, parameter_spec, resolve_outputs, run_chunks, values_builder
 
 #: relative step of the central differences of :func:`local_sensitivity`
@@ -35,6 +36,8 @@ RELATIVE_STEP = 1e-3
 #: torques' quadrature error, about 1e-10 relative, over 2 h is 5e-8): :func:`local_sensitivity`
 #: reports them as 0, so a parameter without effect does not show as a bar of rounding noise
 RESOLUTION = 1e-6
+#: an output costing more than this per evaluation [s] is taken to read every parameter (see _traced)
+TRACE_COST = 1e-2
 
 
 def _span(spec: ParamSpec) -> float:
@@ -49,6 +52,14 @@ def _default_parameters(params: Params) -> list[ParamSpec]:
     from .sweeps import numeric_parameters
     return [s for s in numeric_parameters(params.tool.kind)
             if s.type == "float" and getattr(getattr(params, s.group), s.key) is not None]
+
+
+def _traced(output) -> bool:
+    """Whether :func:`local_sensitivity` traces the parameters ``output`` reads: not a steady output (it
+    reads every parameter, through the exact torques' cache) nor one costing more than
+    :data:`TRACE_COST` (the dynamic start-up, cached on its parameters too): tracing those would cost
+    an evaluation and spare none."""
+    return output.steady is None and output.cost <= TRACE_COST
 
 
 def _float_spec(path: str, params: Params) -> ParamSpec:
@@ -85,7 +96,8 @@ class LocalSensitivity:
         where it is 0, the range-scaled derivative (dy/dx) span / y [-]: the
         relative change of y over the parameter's slider range, linearized.
         0 where its magnitude is below :data:`RESOLUTION` (1e-6, rounding noise of the
-        differences); NaN where y = 0 or y is undefined.
+        differences) and where the output does not read the parameter; NaN where y = 0
+        or y is undefined.
     kinds : tuple of str
         Per parameter: ``"elasticity"`` or ``"range"`` (the range-scaled form).
     output_values : dict
@@ -96,6 +108,11 @@ class LocalSensitivity:
         The span used by the range-scaled form, per parameter [SI].
     step : float
         The relative step of the differences.
+    unread : dict
+        Per output, the parameters it does not read at this point (:mod:`cmpmodel.reads`): their
+        elasticity is 0 exactly, and a parameter no output reads was not evaluated.
+    evaluations : int
+        Number of model runs (1 + 2 per parameter some output reads).
     """
 
     outputs: tuple[str, ...]
@@ -106,6 +123,8 @@ class LocalSensitivity:
     parameter_values: dict[str, float]
     spans: dict[str, float]
     step: float = RELATIVE_STEP
+    unread: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    evaluations: int = 0
 
     def __getitem__(self, key: tuple[str, str]) -> float:
         """``result[output, parameter]``."""
@@ -116,7 +135,8 @@ class LocalSensitivity:
         return {"outputs": list(self.outputs), "parameters": list(self.parameters),
                 "values": [[None if not math.isfinite(x) else float(x) for x in row] for row in self.values],
                 "kinds": list(self.kinds), "output_values": _json(self.output_values),
-                "parameter_values": dict(self.parameter_values), "spans": dict(self.spans), "step": self.step}
+                "parameter_values": dict(self.parameter_values), "spans": dict(self.spans), "step": self.step,
+                "unread": {k: list(v) for k, v in self.unread.items()}, "evaluations": self.evaluations}
 
 
 def _json(d: Mapping[str, float]) -> dict[str, float | None]:
@@ -144,6 +164,10 @@ def local_sensitivity(params: Params, outputs=("spindle_torque",), parameters: S
         balances the two. A step that would leave the allowed range is taken
         one-sided. At x = 0 the step is h times the parameter's slider span,
         forward.
+
+        A parameter that an output does not read at ``params`` (traced by
+        :func:`cmpmodel.reads.parameters_read`) cannot move it: its elasticity
+        is 0 exactly, and a parameter that no output reads is not evaluated.
     engine : Engine, dask.distributed.Client or str, optional
         Where the evaluations run (as for :func:`cmpmodel.sweep`).
 
@@ -159,10 +183,19 @@ def local_sensitivity(params: Params, outputs=("spindle_torque",), parameters: S
                              allowed="(0, 0.1]")
     keys = tuple(s.path for s in specs)
     x0 = [float(getattr(getattr(params, s.group), s.key)) for s in specs]
+    # a parameter an output does not read at this point cannot move it: its elasticity is 0 exactly,
+    # and a parameter no output reads needs no evaluations (cmpmodel.reads)
+    everything = frozenset(keys)
+    reads = {o.name: parameters_read(o.function, params)[1] if _traced(o) else everything for o in outs}
+    moved = [j for j, k in enumerate(keys) if any(k in r for r in reads.values())]
     settings = [tuple(x0)]
-    plan = []  # per parameter: (lo, hi, divisor, kind)
+    plan = {}  # per parameter moved: (index of its lower setting, hi - lo, scale)
+    kinds = []
     for j, (s, x) in enumerate(zip(specs, x0)):
         span = _span(s)
+        kinds.append("elasticity" if x != 0 else "range")
+        if j not in moved:
+            continue
         dx = step * abs(x) if x != 0 else step * span
         lo, hi = x - dx, x + dx
         lo_ok = lo > s.minimum or (lo == s.minimum and not s.exclusive_minimum)
@@ -171,24 +204,31 @@ def local_sensitivity(params: Params, outputs=("spindle_torque",), parameters: S
             lo = x
         if not hi_ok:
             hi = x
+        plan[j] = (len(settings), hi - lo, x if x != 0 else span)
         for v in (lo, hi):
             row = list(x0)
             row[j] = v
             settings.append(tuple(row))
-        plan.append((hi - lo, "elasticity" if x != 0 else "range", x if x != 0 else span))
     build = values_builder(params, keys)
     values = run_chunks(build, settings, outs, engine, None)
     table = np.full((len(outs), len(specs)), np.nan)
     for i, o in enumerate(outs):
         y = values[o.name]
         y0 = y[0]
-        for j, (width, _, scale) in enumerate(plan):
-            if width > 0 and y0 != 0 and math.isfinite(y0):
+        if y0 == 0 or not math.isfinite(y0):
+            continue
+        for j, k in enumerate(keys):
+            if k not in reads[o.name]:
+                table[i, j] = 0.0
+                continue
+            at, width, scale = plan[j]
+            if width > 0:
                 # d ln y / d ln x = (dy/dx) x / y, or (dy/dx) span / y at x = 0
-                e = (y[2 + 2 * j] - y[1 + 2 * j]) / width * scale / y0
+                e = (y[at + 1] - y[at]) / width * scale / y0
                 table[i, j] = 0.0 if abs(e) < RESOLUTION else e
+    unread = {o.name: tuple(k for k in keys if k not in reads[o.name]) for o in outs}
     return LocalSensitivity(outputs=tuple(o.name for o in outs), parameters=keys, values=table,
-                            kinds=tuple(k for _, k, _ in plan),
+                            kinds=tuple(kinds), unread=unread, evaluations=len(settings),
                             output_values={o.name: float(values[o.name][0]) for o in outs},
                             parameter_values=dict(zip(keys, x0)),
                             spans={s.path: _span(s) for s in specs}, step=step)

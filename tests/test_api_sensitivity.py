@@ -181,3 +181,15 @@ def test_a_study_past_the_time_limit_stops_with_a_422():
         item = error(c.post("/api/sensitivity", json={"sensitivity": {"method": "sobol", "samples": 64,
                                                                       "parameters": ["process.pressure"]}}))
     assert item["loc"] == ["body", "sensitivity"] and "max_sweep_seconds" in item["msg"]
+
+
+def test_a_parameter_the_ripple_does_not_use_is_zero_unevaluated_and_says_so(client):
+    body = {"sensitivity": {"method": "local", "outputs": ["roller_ripple"]}}
+    out = ok(client.post("/api/sensitivity", json=body))
+    unread = out["unread"]["roller_ripple"]
+    assert "process.carrier_speed" in unread and "process.pressure" not in unread
+    assert out["evaluations"] == 1 + 2 * (len(out["parameters"]) - len(unread))
+    assert out["elasticities"]["roller_ripple"]["process.carrier_speed"] == 0.0
+    assert out["elasticities"]["roller_ripple"]["process.pressure"] == pytest.approx(1.0, abs=1e-6)
+    reason = out["reasons"]["roller_ripple"]["process.carrier_speed"]
+    assert "does not depend on ω at this setting" in reason, reason

@@ -199,15 +199,20 @@ def _first_sentence(text: str) -> str:
     return head + ("." if dot or not head.endswith(".") else "")
 
 
-def elasticity_reason(output: str, path: str, value: float | None, kind: str, span: float) -> str:
+def elasticity_reason(output: str, path: str, value: float | None, kind: str, span: float,
+                      unread: bool = False) -> str:
     """One line saying what the local sensitivity of ``output`` to ``path`` means, and where the
-    parameter and the output enter the model (the registry's equations)."""
+    parameter and the output enter the model (the registry's equations); ``unread``: the model does
+    not use the parameter for the output at this setting."""
     o, s = OUTPUTS[output], PARAMETER_BY_PATH[path]
     sym = s.symbol or path
     label = o.label or output
     where = f"{sym}: {s.equation}; {label}: {o.equation}" if s.equation else f"{label}: {o.equation}"
     if value is None or not math.isfinite(value):
         return f"{label} is zero or undefined at this point, so it has no relative change ({where})."
+    if value == 0 and unread:
+        return (f"{label} does not depend on {sym} at this setting: the model does not use it there "
+                f"({_first_sentence(s.description).rstrip('.')}).")
     if value == 0:
         return f"{label} does not change with {sym} ({_first_sentence(s.description).rstrip('.')})."
     if kind == "range":

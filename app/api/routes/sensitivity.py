@@ -54,12 +54,13 @@ class SensitivityResult(BaseModel):
     parameter_values: dict[str, float] | None = None
     spans: dict[str, float] | None = None
     step: float | None = None
+    unread: dict[str, list[str]] | None = None  # per output, the parameters it does not use here (0)
     # sobol
     indices: dict[str, dict[str, SobolIndices]] | None = None
     ranges: dict[str, list[float]] | None = None
     log_scale: dict[str, bool] | None = None
     samples: int | None = None
-    evaluations: int | None = None
+    evaluations: int | None = None  # model runs (both methods)
     seed: int | None = None
     conf_level: float | None = None
     output_mean: dict[str, float | None] | None = None
@@ -118,7 +119,9 @@ def sensitivity_job(body: SensitivityRequest, limits: Settings) -> Callable[[Eng
 def run_sensitivity(request: Request, body: SensitivityRequest | None = None):
     """``method: "local"``: the elasticities d ln y / d ln x of each output to each parameter at the
     operating point (central differences, relative step ``step``), with ``kinds`` saying where a
-    parameter at 0 gets the range-scaled form instead, and a one-line reading of each value.
+    parameter at 0 gets the range-scaled form instead, and a one-line reading of each value; a
+    parameter the model does not use for an output at this setting (``unread``) has elasticity 0
+    without being evaluated.
     ``method: "sobol"``: first-order and total Sobol' indices with bootstrap confidence half-widths
     over ``ranges`` (default the slider ranges; log-scale sliders sampled in ln x), from
     N (d + 2) model runs. Parameters default to every real-valued one that applies to the tool
@@ -141,12 +144,14 @@ def _local_payload(result) -> dict:
     kinds = dict(zip(result.parameters, result.kinds))
     table = {o: {p: _finite(result.values[i, j]) for j, p in enumerate(result.parameters)}
              for i, o in enumerate(result.outputs)}
-    reasons = {o: {p: elasticity_reason(o, p, table[o][p], kinds[p], result.spans[p])
+    reasons = {o: {p: elasticity_reason(o, p, table[o][p], kinds[p], result.spans[p],
+                                        p in result.unread.get(o, ()))
                    for p in result.parameters} for o in result.outputs}
     return {"elasticities": table, "kinds": kinds, "reasons": reasons,
             "output_values": {o: _finite(v) for o, v in result.output_values.items()},
             "parameter_values": dict(result.parameter_values), "spans": dict(result.spans),
-            "step": result.step}
+            "step": result.step, "unread": {o: list(v) for o, v in result.unread.items()},
+            "evaluations": result.evaluations}
 
 
 def _sobol_payload(result) -> dict:
