@@ -1,5 +1,7 @@
 // The answers of the API sources, one per source, kept while the request they answer stays the
-// same; a request made stale by a newer setting is cancelled.
+// same; a request made stale by a newer setting is cancelled. A request may be made ahead (during a
+// drag, for the next update cycle while this one draws): its answer is held apart, and becomes the
+// source's answer when that cycle fetches it.
 
 import { postJSON } from "./api.js";
 import { SOURCES, skipReason, sourceKey } from "./sources.js";
@@ -8,6 +10,7 @@ export class SourceCache {
   constructor() {
     this.answers = new Map(); // source -> {key, data}
     this.inflight = new Map(); // source -> {key, controller, promise}
+    this.ahead = new Map(); // source -> {key, controller, promise}: asked for before it is fetched
   }
 
   has(source) { return this.answers.has(source); }
@@ -31,6 +34,8 @@ export class SourceCache {
     const skipped = skipReason(source, state);
     if (skipped) {
       this.inflight.get(source)?.controller.abort();
+      this.ahead.get(source)?.controller.abort();
+      this.ahead.delete(source);
       const data = { skipped };
       this.answers.set(source, { key, data });
       return Promise.resolve(data);
@@ -38,11 +43,28 @@ export class SourceCache {
     const running = this.inflight.get(source);
     if (running && running.key === key) return running.promise;
     if (running) running.controller.abort(); // a stale request: its answer would be thrown away
-    const controller = new AbortController();
-    const promise = postJSON(SOURCES[source].url, JSON.parse(key), controller.signal)
+    const early = this.ahead.get(source);
+    this.ahead.delete(source);
+    if (early && early.key !== key) early.controller.abort();
+    const controller = early?.key === key ? early.controller : new AbortController();
+    const answer = early?.key === key ? early.promise : postJSON(SOURCES[source].url, JSON.parse(key), controller.signal);
+    const promise = answer
       .then((data) => { this.answers.set(source, { key, data }); return data; })
       .finally(() => { if (this.inflight.get(source)?.controller === controller) this.inflight.delete(source); });
     this.inflight.set(source, { key, controller, promise });
     return promise;
+  }
+
+  // Ask for the answer of `source` for `state` now, to be taken by a later fetch(source, state); the
+  // source's answer stays what it is until then. Nothing is asked when that answer is held or on its way.
+  prefetch(source, state) {
+    const key = sourceKey(source, state);
+    if (this.answers.get(source)?.key === key || this.inflight.get(source)?.key === key
+        || this.ahead.get(source)?.key === key || skipReason(source, state)) return;
+    this.ahead.get(source)?.controller.abort();
+    const controller = new AbortController();
+    const promise = postJSON(SOURCES[source].url, JSON.parse(key), controller.signal);
+    promise.catch(() => {}); // its failure is the fetch's that takes it
+    this.ahead.set(source, { key, controller, promise });
   }
 }

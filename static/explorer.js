@@ -20,7 +20,9 @@ const DEBOUNCE_MS = 20; // `?draw=full`: wait this long after the last input bef
 const BUSY_MS = 200; // show the busy indicator when an update takes longer than this
 // A change while an update cycle is running waits for it (its answers are drawn, then the newest
 // setting is fetched: a drag shows a state every cycle); a cycle running longer than this is
-// given up for the newer setting instead (its requests are cancelled).
+// given up for the newer setting instead (its requests are cancelled). Once the running cycle has its
+// answers (it draws), the setting of that moment is asked for ahead, and the next cycle draws it: the
+// server computes one state while the page draws the one before (then the newest follows).
 const SUPERSEDE_MS = 1000;
 const FRAME_FALLBACK_MS = 50; // an update waits for the next animation frame, at most this long
 const URL_MS = 250; // the address is rewritten at most this often while the setting moves
@@ -56,6 +58,7 @@ export class Explorer {
     this.frame = 0;
     this.running = null; // {cycle, t0} of the update cycle in flight
     this.pending = false; // a change arrived while it ran
+    this.ahead = null; // {view, key}: the setting asked for ahead, for the next cycle (#fetchAhead)
     this.supersede = null; // gives it up SUPERSEDE_MS after its start when a change is pending
     // `?draw=full`: the old drawing path (debounced updates, every plot drawn with Plotly.react)
     this.fullDraw = new URLSearchParams(window.location.search).get("draw") === "full";
@@ -179,6 +182,7 @@ export class Explorer {
       const age = r ? performance.now() - r.t0 : Infinity;
       if (age >= SUPERSEDE_MS) { this.update(); return; }
       this.pending = true;
+      if (r.fetched) this.#fetchAhead();
       clearTimeout(this.supersede);
       this.supersede = setTimeout(() => { if (this.pending && this.running === r) this.update(); }, SUPERSEDE_MS - age);
     };
@@ -208,17 +212,28 @@ export class Explorer {
   async update({ all = false } = {}) {
     const cycle = ++this.cycle;
     const t0 = performance.now();
-    this.running = { cycle, t0 };
+    this.running = { cycle, t0, fetched: false };
     this.pending = false;
     clearTimeout(this.supersede);
-    const state = this.fullDraw ? this.state : frozenView(this.state);
-    const paramsKey = this.state.key();
+    const ahead = this.ahead; // the setting asked for while the last cycle drew, else the store's now
+    this.ahead = null;
+    const state = ahead ? ahead.view : this.fullDraw ? this.state : frozenView(this.state);
+    const paramsKey = ahead ? ahead.key : this.state.key();
+    if (paramsKey !== this.state.key()) this.pending = true; // the setting has moved on since
     const busy = setTimeout(() => { if (cycle === this.cycle) el("busy").hidden = false; }, BUSY_MS);
     const plots = this.cards.due(all);
     const failures = [];
     const fail = (err) => { if (!isAbort(err)) failures.push(err); };
-    await Promise.all([...sourcesOf(plots).map((src) => this.cache.fetch(src, state)
+    const sources = sourcesOf(plots);
+    const fetches = sources.map((src) => this.cache.fetch(src, state));
+    Promise.allSettled(fetches).then(() => {
+      if (this.running?.cycle !== cycle) return;
+      this.running.fetched = true;
+      if (this.pending) this.#fetchAhead();
+    });
+    await Promise.all([...fetches.map((fetched, i) => fetched
       .then(() => {
+        const src = sources[i];
         if (cycle !== this.cycle) return;
         if (src === ALWAYS || src === "simulate") this.#headline(state);
         // a plot moved in place is drawn a moment later: the cycle ends when it is
@@ -240,6 +255,15 @@ export class Explorer {
     for (const listener of this.updateListeners) listener(detail);
     document.dispatchEvent(new CustomEvent("cmp:updated", { detail }));
     if (this.pending) this.#schedule(); // the setting moved on meanwhile
+  }
+
+  // Ask for the store's setting now, for the next cycle, while the running one draws its answers.
+  #fetchAhead() {
+    if (this.fullDraw || this.ahead) return;
+    const view = frozenView(this.state);
+    for (const src of sourcesOf(this.cards.due(false))) this.cache.prefetch(src, view);
+    for (const part of this.parts) part.prefetch?.({ state: view });
+    this.ahead = { view, key: this.state.key() };
   }
 
   // While a control holds an entry the model refused, the plots, the headline numbers and the methods

@@ -66,7 +66,8 @@ export class SensitivityCard {
     this.onScreen = true;
     this.card = this.#build();
     explorer.addCard(this.card);
-    explorer.addPart({ update: ({ all }) => this.update({ all }) });
+    explorer.addPart({ update: ({ state, all }) => this.update({ state, all }),
+                       prefetch: ({ state }) => this.prefetch({ state }) });
     this.state.subscribe((change) => { if (change.kind !== "units") this.#fillChoices(); });
     // a lesson may name the output the card starts on
     document.addEventListener("cmp:lesson", (e) => { if (e.detail?.output) this.setOutput(e.detail.output); });
@@ -163,22 +164,44 @@ export class SensitivityCard {
   }
 
   // ----------------------------------------------------------------- the tornado (local)
-  // Part of the explorer's update cycle: the elasticities at the current setting, when on screen.
-  async update({ all = false } = {}) {
+  #request(state) {
+    return { ...state.params, sensitivity: { method: "local", outputs: [this.output] } };
+  }
+
+  // Ask for the elasticities at `state` now, for the update cycle that will draw it (the explorer's
+  // next one during a drag), while the one before is drawn.
+  prefetch({ state }) {
+    if (this.card.hidden || !this.onScreen || !this.outputs.length) return;
+    const body = this.#request(state);
+    const key = JSON.stringify(body);
+    if (key === this.drawnKey || key === this.pendingKey || key === this.early?.key) return;
+    this.early?.controller.abort();
+    const controller = new AbortController();
+    const promise = postJSON("/api/sensitivity", body, controller.signal);
+    promise.catch(() => {}); // its failure is that of the update that takes it
+    this.early = { key, controller, promise };
+  }
+
+  // Part of the explorer's update cycle: the elasticities at the setting it draws (default the
+  // store's), when on screen.
+  async update({ state = this.state, all = false } = {}) {
     if (this.card.hidden || (!all && !this.onScreen)) return;
     await this.ready;
     this.#fillChoices();
-    const body = { ...this.state.params, sensitivity: { method: "local", outputs: [this.output] } };
+    const body = this.#request(state);
     const key = JSON.stringify(body);
     if (key === this.drawnKey) return undefined;
     if (key === this.pendingKey) return this.pending;
     this.controller?.abort();
-    const controller = new AbortController();
+    const early = this.early;
+    this.early = null;
+    if (early && early.key !== key) early.controller.abort();
+    const controller = early?.key === key ? early.controller : new AbortController();
     this.controller = controller;
     this.pendingKey = key;
     clearTimeout(this.dimTimer);
     this.dimTimer = setTimeout(() => this.card.classList.add("stale"), STALE_MS);
-    this.pending = postJSON("/api/sensitivity", body, controller.signal)
+    this.pending = (early?.key === key ? early.promise : postJSON("/api/sensitivity", body, controller.signal))
       .then((answer) => { if (this.controller === controller) { this.drawnKey = key; return this.#drawTornado(answer); } })
       .catch((err) => { if (!isAbort(err)) this.#error(err); })
       .finally(() => {

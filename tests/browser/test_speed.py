@@ -113,6 +113,48 @@ def test_a_two_second_drag_ends_with_the_last_value_drawn(explorer, page):
     page.problems.assert_none()
 
 
+# Each request of a source (its URL and the pad speed asked for) and each cycle drawn (its pad speed),
+# with their times, during a drag.
+RECORD_AHEAD = """() => {
+  window.__asked = []; window.__drawn = [];
+  const own = window.fetch;
+  window.fetch = function (url, opts) {
+    const body = opts && typeof opts.body === 'string' ? JSON.parse(opts.body) : null;
+    if (body && body.process) window.__asked.push([performance.now(), String(url), body.process.pad_speed]);
+    return own.apply(this, arguments);
+  };
+  document.addEventListener('cmp:updated', (e) => window.__drawn.push(
+    [performance.now(), JSON.parse(e.detail.params.slice(0, e.detail.params.indexOf('}}') + 2)).process.pad_speed]));
+}"""
+
+
+@pytest.mark.parametrize("query, sources", [("", ("/api/torques", "/api/simulate")),
+                                            ("lesson=which-knob", ("/api/torques", "/api/sensitivity"))])
+def test_a_drag_asks_for_the_next_setting_while_the_last_one_is_drawn(explorer, page, query, sources):
+    # the server computes the next setting while the page draws the one before: in a drag, the requests
+    # of a cycle's setting were made before the cycle before it had ended
+    page.set_viewport_size({"width": 1920, "height": 1080})
+    explorer.open(query)
+    page.evaluate("() => { document.getElementById('slider-process-pad_speed').value = '100'; }")
+    page.evaluate(RECORD_AHEAD)
+    last = page.evaluate(DRAG, 2000)
+    record = explorer.settle()
+    assert record["ok"] and record["params"] == page.evaluate("window.cmpExplorer.stateKey()")
+    asked, drawn = page.evaluate("[window.__asked, window.__drawn]")
+    # every setting drawn is one the slider passed through, and the last one drawn is its last
+    passed = {round(v, 12) for _, _, v in asked}
+    assert all(round(v, 12) in passed for _, v in drawn)
+    assert drawn[-1][1] == pytest.approx(page.evaluate("window.cmpExplorer.app.state.get('process.pad_speed')"))
+    assert last > 110
+    ahead = 0
+    for (ended, _), (_, pad) in zip(drawn, drawn[1:]):
+        first = {url: min((t for t, u, v in asked if url in u and v == pad), default=None) for url in sources}
+        assert all(t is not None for t in first.values()), (pad, first)
+        ahead += all(t < ended for t in first.values())
+    assert ahead >= 2, (ahead, len(drawn))
+    page.problems.assert_none()
+
+
 @pytest.fixture
 def narrow(browser, server_url):
     ctx = browser.new_context(viewport={"width": 390, "height": 844}, accept_downloads=True)
