@@ -123,8 +123,10 @@ RECORD_AHEAD = """() => {
     if (body && body.process) window.__asked.push([performance.now(), String(url), body.process.pad_speed]);
     return own.apply(this, arguments);
   };
-  document.addEventListener('cmp:updated', (e) => window.__drawn.push(
-    [performance.now(), JSON.parse(e.detail.params.slice(0, e.detail.params.indexOf('}}') + 2)).process.pad_speed]));
+  document.addEventListener('cmp:updated', (e) => {
+    const key = e.detail.params, params = JSON.parse(key.slice(0, key.indexOf('}}') + 2));
+    window.__drawn.push([performance.now(), params.process.pad_speed]);
+  });
 }"""
 
 
@@ -144,7 +146,8 @@ def test_a_drag_asks_for_the_next_setting_while_the_last_one_is_drawn(explorer, 
     # every setting drawn is one the slider passed through, and the last one drawn is its last
     passed = {round(v, 12) for _, _, v in asked}
     assert all(round(v, 12) in passed for _, v in drawn)
-    assert drawn[-1][1] == pytest.approx(page.evaluate("window.cmpExplorer.app.state.get('process.pad_speed')"))
+    now = page.evaluate("window.cmpExplorer.app.state.get('process.pad_speed')")
+    assert drawn[-1][1] == pytest.approx(now)
     assert last > 110
     ahead = 0
     for (ended, _), (_, pad) in zip(drawn, drawn[1:]):
