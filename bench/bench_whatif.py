@@ -20,15 +20,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import cmpmodel  # noqa: E402
-from cmpmodel import (  # noqa: E402
-    LocalEngine,
-    Params,
-    local_sensitivity,
-    sensitivity,  # noqa: E402
-    sobol,
-    steady_torques,
-    sweep,
-)
+import cmpmodel.sensitivity as sensitivity  # noqa: E402
+from cmpmodel import LocalEngine, Params, local_sensitivity, sobol, steady_torques, sweep  # noqa: E402
 
 
 def best_of(fn, repeat=5):

@@ -187,7 +187,7 @@ def local_sensitivity(params: Params, outputs=("spindle_torque",), parameters: S
     # and a parameter no output reads needs no evaluations (cmpmodel.reads)
     everything = frozenset(keys)
     reads = {o.name: parameters_read(o.function, params)[1] if _traced(o) else everything for o in outs}
-    moved = [j for j, k in enumerate(keys) if any(k in r for r in reads.values())]
+    moved = {j for j, k in enumerate(keys) if any(k in r for r in reads.values())}
     settings = [tuple(x0)]
     plan = {}  # per parameter moved: (index of its lower setting, hi - lo, scale)
     kinds = []

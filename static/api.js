@@ -34,6 +34,40 @@ export async function postJSON(url, body, signal) {
   return resp.json();
 }
 
+// A POST asked for before it is needed (during a drag, for the next update cycle while this one
+// draws) and taken by the code that needs it: held under the key of its request, at most one.
+export class EarlyRequest {
+  #held = null; // {key, controller, promise}
+
+  get key() { return this.#held?.key; }
+
+  // Send `body` to `url` now (cancelling the one held for another key).
+  ask(key, url, body) {
+    if (this.#held?.key === key) return;
+    this.drop();
+    const controller = new AbortController();
+    const promise = postJSON(url, body, controller.signal);
+    promise.catch(() => {}); // its failure is that of the code that takes it
+    this.#held = { key, controller, promise };
+  }
+
+  // {controller, promise} of the request for `key`: the one asked for early, else a new one (the one
+  // held for another key is cancelled).
+  take(key, url, body) {
+    const held = this.#held;
+    this.#held = null;
+    if (held?.key === key) return held;
+    held?.controller.abort();
+    const controller = new AbortController();
+    return { controller, promise: postJSON(url, body, controller.signal) };
+  }
+
+  drop() {
+    this.#held?.controller.abort();
+    this.#held = null;
+  }
+}
+
 export async function postForBlob(url, body) {
   const resp = await fetch(url, {
     method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body),

@@ -3,14 +3,14 @@
 // drag, for the next update cycle while this one draws): its answer is held apart, and becomes the
 // source's answer when that cycle fetches it.
 
-import { postJSON } from "./api.js";
+import { EarlyRequest } from "./api.js";
 import { SOURCES, skipReason, sourceKey } from "./sources.js";
 
 export class SourceCache {
   constructor() {
     this.answers = new Map(); // source -> {key, data}
     this.inflight = new Map(); // source -> {key, controller, promise}
-    this.ahead = new Map(); // source -> {key, controller, promise}: asked for before it is fetched
+    this.ahead = new Map(); // source -> EarlyRequest: asked for before it is fetched
   }
 
   has(source) { return this.answers.has(source); }
@@ -34,8 +34,7 @@ export class SourceCache {
     const skipped = skipReason(source, state);
     if (skipped) {
       this.inflight.get(source)?.controller.abort();
-      this.ahead.get(source)?.controller.abort();
-      this.ahead.delete(source);
+      this.ahead.get(source)?.drop();
       const data = { skipped };
       this.answers.set(source, { key, data });
       return Promise.resolve(data);
@@ -43,11 +42,7 @@ export class SourceCache {
     const running = this.inflight.get(source);
     if (running && running.key === key) return running.promise;
     if (running) running.controller.abort(); // a stale request: its answer would be thrown away
-    const early = this.ahead.get(source);
-    this.ahead.delete(source);
-    if (early && early.key !== key) early.controller.abort();
-    const controller = early?.key === key ? early.controller : new AbortController();
-    const answer = early?.key === key ? early.promise : postJSON(SOURCES[source].url, JSON.parse(key), controller.signal);
+    const { controller, promise: answer } = this.#early(source).take(key, SOURCES[source].url, JSON.parse(key));
     const promise = answer
       .then((data) => { this.answers.set(source, { key, data }); return data; })
       .finally(() => { if (this.inflight.get(source)?.controller === controller) this.inflight.delete(source); });
@@ -60,11 +55,12 @@ export class SourceCache {
   prefetch(source, state) {
     const key = sourceKey(source, state);
     if (this.answers.get(source)?.key === key || this.inflight.get(source)?.key === key
-        || this.ahead.get(source)?.key === key || skipReason(source, state)) return;
-    this.ahead.get(source)?.controller.abort();
-    const controller = new AbortController();
-    const promise = postJSON(SOURCES[source].url, JSON.parse(key), controller.signal);
-    promise.catch(() => {}); // its failure is the fetch's that takes it
-    this.ahead.set(source, { key, controller, promise });
+        || skipReason(source, state)) return;
+    this.#early(source).ask(key, SOURCES[source].url, JSON.parse(key));
+  }
+
+  #early(source) {
+    if (!this.ahead.has(source)) this.ahead.set(source, new EarlyRequest());
+    return this.ahead.get(source);
   }
 }

@@ -6,7 +6,7 @@
 // explorer's update cycle while it is on screen). The Sobol' form estimates first-order and total
 // indices with their confidence intervals over ranges (the slider ranges) of chosen parameters.
 
-import { ApiError, isAbort, postJSON } from "./api.js";
+import { ApiError, EarlyRequest, isAbort, postJSON } from "./api.js";
 import { fmt } from "./format.js";
 import { FONT_FAMILY, PALETTE as C } from "./palette.js";
 import { untabModebar } from "./cards.js";
@@ -64,6 +64,7 @@ export class SensitivityCard {
     this.shown = null; // the tornado as last handed to plotly or moved in place, {traces, layout}
     this.controller = null;
     this.onScreen = true;
+    this.early = new EarlyRequest(); // the elasticities asked for ahead (prefetch)
     this.card = this.#build();
     explorer.addCard(this.card);
     explorer.addPart({ update: ({ state, all }) => this.update({ state, all }),
@@ -174,12 +175,8 @@ export class SensitivityCard {
     if (this.card.hidden || !this.onScreen || !this.outputs.length) return;
     const body = this.#request(state);
     const key = JSON.stringify(body);
-    if (key === this.drawnKey || key === this.pendingKey || key === this.early?.key) return;
-    this.early?.controller.abort();
-    const controller = new AbortController();
-    const promise = postJSON("/api/sensitivity", body, controller.signal);
-    promise.catch(() => {}); // its failure is that of the update that takes it
-    this.early = { key, controller, promise };
+    if (key === this.drawnKey || key === this.pendingKey) return;
+    this.early.ask(key, "/api/sensitivity", body);
   }
 
   // Part of the explorer's update cycle: the elasticities at the setting it draws (default the
@@ -193,15 +190,12 @@ export class SensitivityCard {
     if (key === this.drawnKey) return undefined;
     if (key === this.pendingKey) return this.pending;
     this.controller?.abort();
-    const early = this.early;
-    this.early = null;
-    if (early && early.key !== key) early.controller.abort();
-    const controller = early?.key === key ? early.controller : new AbortController();
+    const { controller, promise } = this.early.take(key, "/api/sensitivity", body);
     this.controller = controller;
     this.pendingKey = key;
     clearTimeout(this.dimTimer);
     this.dimTimer = setTimeout(() => this.card.classList.add("stale"), STALE_MS);
-    this.pending = (early?.key === key ? early.promise : postJSON("/api/sensitivity", body, controller.signal))
+    this.pending = promise
       .then((answer) => { if (this.controller === controller) { this.drawnKey = key; return this.#drawTornado(answer); } })
       .catch((err) => { if (!isAbort(err)) this.#error(err); })
       .finally(() => {
