@@ -13,6 +13,7 @@ on construction.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -79,38 +80,36 @@ class Spec:
 
         Raises :class:`ParameterError` naming :attr:`path`, the value and the allowed range.
         """
-        allowed = self.range_text()
-
         def fail(message: str):
-            raise ParameterError(self.path, message, value=value, allowed=allowed)
+            raise ParameterError(self.path, message, value=value, allowed=self.range_text())
 
         if value is None:
             if self.nullable:
                 return None
-            fail(f"null is not allowed; allowed: {allowed}")
+            fail(f"null is not allowed; allowed: {self.range_text()}")
         if self.type == "bool":
             if not isinstance(value, bool):
                 fail(f"expected true or false, got {value!r}")
             return value
         if self.type == "choice":
             if not isinstance(value, str) or value not in self.choices:
-                fail(f"got {value!r}; allowed: {allowed}")
+                fail(f"got {value!r}; allowed: {self.range_text()}")
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__float__"):
-            fail(f"expected a number, got {value!r}; allowed: {allowed}")
+            fail(f"expected a number, got {value!r}; allowed: {self.range_text()}")
         try:
             x = float(value)
         except (TypeError, ValueError):
-            fail(f"expected a number, got {value!r}; allowed: {allowed}")
+            fail(f"expected a number, got {value!r}; allowed: {self.range_text()}")
         if not math.isfinite(x):
-            fail(f"got {value!r}, which is not a finite number; allowed: {allowed}")
+            fail(f"got {value!r}, which is not a finite number; allowed: {self.range_text()}")
         if self.type == "int":
             if x != int(x):
-                fail(f"expected an integer, got {value!r}; allowed: {allowed}")
+                fail(f"expected an integer, got {value!r}; allowed: {self.range_text()}")
             x = int(x)
         below = x <= self.minimum if self.exclusive_minimum else x < self.minimum
         if below or x > self.maximum:
-            fail(f"got {value!r}, outside the allowed range {allowed}")
+            fail(f"got {value!r}, outside the allowed range {self.range_text()}")
         return x
 
 
@@ -187,8 +186,13 @@ def specs(cls, group: str | None = None) -> tuple[Spec, ...]:
     group : str, optional
         Registry name, the first part of each path (default: ``cls._group``).
     """
-    g = getattr(cls, "_group", "") if group is None else group
-    return tuple(dataclasses.replace(f.metadata["spec"], group=g, key=f.name)
+    return _specs(cls, getattr(cls, "_group", "") if group is None else group)
+
+
+@functools.cache
+def _specs(cls, group: str) -> tuple[Spec, ...]:
+    # a class's fields never change: built once (every construction of a group validates with them)
+    return tuple(dataclasses.replace(f.metadata["spec"], group=group, key=f.name)
                  for f in dataclasses.fields(cls) if "spec" in f.metadata)
 
 
