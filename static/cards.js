@@ -73,6 +73,12 @@ export class PlotCards {
     this.heavy = new Map(); // plot id -> what its full drawing depended on (see PLOTS[].heavy)
     this.shown = new Map(); // plot id -> {traces, layout, key}: what plotly was handed (see redraw.js)
     this.legendTop = new Map(); // plot id -> {entries, t}: the top margin [px] its legend needed
+    // plot element -> its width [px] as last laid out, reported by a ResizeObserver: reading clientWidth
+    // while the drawing of another plot waits to be laid out would force a layout (1-2 ms a plot)
+    this.widths = new WeakMap();
+    this.sizer = "ResizeObserver" in window
+      ? new ResizeObserver((entries) => { for (const e of entries) this.widths.set(e.target, e.target.clientWidth); })
+      : null;
     // false: every drawing is a full Plotly.react (no moving of traces, no decimation); the page's
     // `?draw=full` measures against it
     this.fastDraw = true;
@@ -105,6 +111,7 @@ export class PlotCards {
       if (def.options) card.querySelector(".exports").prepend(this.#optionControls(def));
       card.querySelector(".explain").textContent = def.explain;
       card.querySelector(".plot").setAttribute("aria-label", def.title);
+      this.sizer?.observe(card.querySelector(".plot"));
       card.querySelector("[data-export=csv]").addEventListener("click", () => {
         exportCsv(def, this.state).catch((err) => this.onError(err));
       });
@@ -235,8 +242,17 @@ export class PlotCards {
     this.resize();
   }
 
-  // Plotly sizes a plot when it draws; plots kept from before a layout change are resized here.
+  // The width of a plot element [px]: as last reported, else read (and kept until the next report).
+  #width(gd) {
+    let w = this.widths.get(gd);
+    if (w === undefined) this.widths.set(gd, w = gd.clientWidth);
+    return w;
+  }
+
+  // Plotly sizes a plot when it draws; plots kept from before a layout change are resized here (and
+  // their widths read anew at the next drawing).
   resize() {
+    this.widths = new WeakMap();
     requestAnimationFrame(() => {
       for (const card of this.order) {
         const gd = card.querySelector(".plot");
@@ -261,7 +277,7 @@ export class PlotCards {
     const data = Object.fromEntries(def.sources.map((s) => [s, cache.data(s)]));
     const errBox = el(`card-${def.id}`).querySelector(".plot-error");
     // `drawn`: the figure this plot shows, {traces, layout} (its renderer may keep a range, plots.js)
-    const ctx = { ...this.context(), state, width: gd.clientWidth, drawn: this.shown.get(def.id) ?? null };
+    const ctx = { ...this.context(), state, width: this.#width(gd), drawn: this.shown.get(def.id) ?? null };
     let pending = null;
     try {
       // cheap path: when what is expensive to draw (e.g. the E maps) is unchanged, move only the markers

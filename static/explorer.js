@@ -10,6 +10,7 @@ import { PlotCards } from "./cards.js";
 import { Controls } from "./controls.js";
 import { SourceCache } from "./cache.js";
 import { renderHeadline, renderStartTorques } from "./headline.js";
+import { plotFontSize } from "./palette.js";
 import { PLOTS } from "./plots.js";
 import { PresetMenu } from "./presets.js";
 import { ALWAYS, sourcesOf } from "./sources.js";
@@ -315,9 +316,8 @@ export class Explorer {
   }
 
   #context() {
-    const size = parseFloat(getComputedStyle(document.documentElement).fontSize) || 14;
     return {
-      state: this.state, units: this.state.units, fontSize: Math.round(size * 0.9),
+      state: this.state, units: this.state.units, fontSize: plotFontSize(),
       unit: (path) => this.state.unitOf(path),
       conv: (si, unit) => this.units.toDisplay(si, unit),
     };

@@ -127,7 +127,7 @@ export function drawInPlace(gd, changed, traces) {
     const xMoves = !sameValues(t.x, fd.x);
     if (!plain(fd) || cd.length !== t.y.length || !t.x || t.x.length !== t.y.length) return false;
     if (xMoves && xa.autorange !== false) return false; // the x axis would follow the data
-    // a line may break at other points (as many runs of points: one path each), a fill or a marker not
+    // a line may break at other points (its runs are drawn as the paths plotly made), a fill or a marker not
     const fixedGaps = fd.mode === "markers" || fd.fill !== "none" || fd._nexttrace;
     if (fixedGaps) for (let j = 0; j < cd.length; j++) if (gap(cd[j].x, cd[j].y) !== gap(t.x[j], t.y[j])) return false;
     if (fd.mode === "markers") {
@@ -173,8 +173,11 @@ export function drawInPlace(gd, changed, traces) {
     if (!w.lines || !w.lines.length) continue;
     const d = w.lines.length === 1 && !w.t.y.some((v, j) => gap(w.t.x[j], v))
       ? [along(w.fd, false)] : segments(w.t.x, w.t.y, w.xa, w.ya);
-    if (!d || d.some((s) => !s) || d.length !== w.lines.length) return false;
-    writes.push(() => d.forEach((s, k) => w.lines[k].setAttribute("d", s)));
+    if (!d || d.some((s) => !s)) return false;
+    if (d.length === w.lines.length) writes.push(() => d.forEach((s, k) => w.lines[k].setAttribute("d", s)));
+    // a line broken at other points into more or fewer runs than plotly drew: all of them in the
+    // first path (one subpath each, drawn alike), the others empty
+    else writes.push(() => w.lines.forEach((el, k) => el.setAttribute("d", k ? "" : d.join(""))));
   }
   // all checks passed: write the drawing, then plotly's records
   for (const write of writes) write();

@@ -12,3 +12,21 @@ export const PALETTE = {
 };
 
 export const FONT_FAMILY = "system-ui, -apple-system, Segoe UI, Roboto, Arial, sans-serif";
+
+// The plots' type size [px]: 0.9 of the root's, which media queries (the viewport's width) and
+// presenter mode (the root's class) set. It is read again only after a resize or a change of the
+// root's class or style: reading it while the page holds changes not yet laid out forces a layout
+// (about 3 ms a slider step at 1920 x 1080).
+let resizes = 0;
+window.addEventListener("resize", () => { resizes += 1; });
+let rootSize = 0, rootKey = "";
+
+export function plotFontSize() {
+  const root = document.documentElement;
+  const key = `${resizes}|${root.className}|${root.getAttribute("style")}`;
+  if (key !== rootKey) {
+    rootKey = key;
+    rootSize = parseFloat(getComputedStyle(root).fontSize) || 14;
+  }
+  return Math.round(rootSize * 0.9);
+}

@@ -7,7 +7,7 @@
 import { fmt } from "./format.js";
 import { FONT_FAMILY, PALETTE as C } from "./palette.js";
 import { moveMarksInPlace } from "./inplace.js";
-import { moveInPlace } from "./redraw.js";
+import { GROW, moveInPlace } from "./redraw.js";
 import { unitLabel } from "./units.js";
 
 function axisTitle(name, unit) {
@@ -299,9 +299,15 @@ function renderStribeck(data, ctx) {
 // A range holding [lo, hi] (a colour range, an axis range), its ends on a round step of about an
 // eighth of the span; the range `was` drawn is kept while it holds the data and they span at least
 // half of it. Over small slider steps a colour bar or an axis then stays (the plot is drawn in
-// place, inplace.js, and nearby settings compare); it moves in round steps when the data leave it.
+// place, inplace.js, and nearby settings compare); it moves in round steps when the data leave it,
+// and then leaves them GROW of their span of room on the side they left it by (a drag that keeps
+// widening the data redraws the axes every few steps, not at each one).
 export function heldRange(lo, hi, was = null) {
   if (Array.isArray(was) && lo >= was[0] && hi <= was[1] && hi - lo >= 0.5 * (was[1] - was[0])) return was;
+  if (Array.isArray(was) && (lo < was[0] || hi > was[1])) {
+    const room = GROW * (hi - lo);
+    return heldRange(lo < was[0] ? lo - room : lo, hi > was[1] ? hi + room : hi);
+  }
   const span = hi - lo || Math.abs(hi) * 0.1 || 1;
   const raw = span / 8, p = 10 ** Math.floor(Math.log10(raw));
   const step = [1, 2, 2.5, 5, 10].map((m) => m * p).find((s) => s >= raw * (1 - 1e-9));
@@ -378,12 +384,19 @@ function renderField(data, ctx) {
 }
 
 // ---------------------------------------------------------------- conditioner trajectory (Fig. 9)
+// The path on the belt broken where it wraps around (ξ mod L falls back to 0): between two samples a
+// gap (null) at a wrap, else the later sample once more (a segment of no length). The series keep
+// 2n - 1 points whatever the number of wraps, so that a slider step moves the line in place.
 function breakAtWraps(xs, ys) {
-  const X = [], Y = [];
-  for (let i = 0; i < xs.length; i++) {
-    if (i > 0 && xs[i] < xs[i - 1]) { X.push(null); Y.push(null); }
-    X.push(xs[i]);
-    Y.push(ys[i]);
+  const n = xs.length, X = new Array(Math.max(0, 2 * n - 1)), Y = new Array(X.length);
+  for (let i = 0; i < n; i++) {
+    if (i > 0) {
+      const wrap = xs[i] < xs[i - 1];
+      X[2 * i - 1] = wrap ? null : xs[i];
+      Y[2 * i - 1] = wrap ? null : ys[i];
+    }
+    X[2 * i] = xs[i];
+    Y[2 * i] = ys[i];
   }
   return [X, Y];
 }

@@ -14,6 +14,9 @@ const MOVING = ["y", "customdata"]; // what a move may change; any other differe
 const IN_PLACE_ONLY = ["x", "z"]; // what may also change when the move is drawn in place (inplace.js)
 const PAD = 0.08; // a range set here leaves this fraction of the data span free on each side
 export const SHRINK = 0.5; // the range is set again when the data span fewer than this fraction of it
+// A range set because the data left it leaves them this fraction of their span of room on the side
+// they left by: data that keep growing through a drag set new ranges every few steps, not at each.
+export const GROW = 0.25;
 
 // (the positions of shapes and annotations, SHAPE_AT and NOTE_AT, a move may change: drawn in place)
 const without = (o, keys) => Object.fromEntries(Object.entries(o).filter(([k]) => !keys.includes(k)));
@@ -81,7 +84,7 @@ export function rangeUpdates(fullLayout, layout, traces, ours) {
     const [d0, d1] = ext;
     if (d0 >= r0 && d1 <= r1 && (d1 - d0) >= SHRINK * (r1 - r0)) continue;
     const span = d1 - d0 || Math.abs(d1) * 0.1 || 1;
-    let lo = d0 - PAD * span, hi = d1 + PAD * span;
+    let lo = d0 - (d0 < r0 ? GROW : PAD) * span, hi = d1 + (d1 > r1 ? GROW : PAD) * span;
     if (ax.rangemode === "tozero" && d0 >= 0) lo = 0;
     out[name] = { range: reversed ? [hi, lo] : [lo, hi] }; // an axis drawn reversed stays reversed
   }

@@ -8,7 +8,7 @@
 
 import { ApiError, EarlyRequest, isAbort, postJSON } from "./api.js";
 import { fmt } from "./format.js";
-import { FONT_FAMILY, PALETTE as C } from "./palette.js";
+import { FONT_FAMILY, PALETTE as C, plotFontSize } from "./palette.js";
 import { untabModebar } from "./cards.js";
 import { moveBarsInPlace } from "./inplace_bar.js";
 import { onRerange } from "./redraw.js";
@@ -43,8 +43,7 @@ export function tornadoBars(answer, output, limit = TORNADO_BARS) {
 }
 
 function layoutBase(extra) {
-  const size = parseFloat(getComputedStyle(document.documentElement).fontSize) || 14;
-  return { font: { family: FONT_FAMILY, size: Math.round(size * 0.9) }, paper_bgcolor: "#fff", plot_bgcolor: "#fff",
+  return { font: { family: FONT_FAMILY, size: plotFontSize() }, paper_bgcolor: "#fff", plot_bgcolor: "#fff",
            margin: { l: 90, r: 24, t: 30, b: 46 }, hovermode: "closest", ...extra };
 }
 

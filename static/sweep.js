@@ -9,7 +9,7 @@
 
 import { ApiError, isAbort, postForBlob, postJSON, saveBlob } from "./api.js";
 import { fmt } from "./format.js";
-import { FONT_FAMILY, PALETTE as C } from "./palette.js";
+import { FONT_FAMILY, PALETTE as C, plotFontSize } from "./palette.js";
 import { unitLabel } from "./units.js";
 import { untabModebar } from "./cards.js";
 
@@ -246,9 +246,8 @@ export class SweepCard {
     if (!this.result || !window.Plotly) return;
     const { data } = this.result;
     const gd = this.$("plot-sweep");
-    const size = parseFloat(getComputedStyle(document.documentElement).fontSize) || 14;
     const layout = {
-      font: { family: FONT_FAMILY, size: Math.round(size * 0.9) }, paper_bgcolor: "#fff", plot_bgcolor: "#fff",
+      font: { family: FONT_FAMILY, size: plotFontSize() }, paper_bgcolor: "#fff", plot_bgcolor: "#fff",
       margin: { l: 70, r: 24, t: 30, b: 50 }, hovermode: "closest", showlegend: true,
       legend: { orientation: "h", x: 0, y: 1.0, yanchor: "bottom" },
     };

@@ -351,7 +351,17 @@ def test_held_ranges_hold_the_data_and_stay_over_small_steps(blank):
                                     { yaxis: { autorange: 'reversed' } }, [{ y: [20, 30] }], {});
       return { fresh, misses, reversed,
                kept: heldRange(150, 250, [120, 280]), left: heldRange(100, 250, [120, 280]),
-               shrunk: heldRange(200, 240, [120, 280]) };
+               shrunk: heldRange(200, 240, [120, 280]),
+               // data growing step by step (a drag): how often the range moves over 40 steps of 1 %
+               moves: (() => {
+                 let r = heldRange(100, 200), n = 0;
+                 for (let k = 1; k <= 40; k++) {
+                   const hi = 200 * 1.01 ** k, next = heldRange(100, hi, r);
+                   if (next !== r) n++;
+                   if (!(next[0] <= 100 && hi <= next[1])) n += 100;
+                   r = next;
+                 }
+                 return n; })() };
     """)
     for lo, hi, (a, b) in out["fresh"]:
         assert a <= lo and hi <= b and b > a, (lo, hi, a, b)
@@ -362,6 +372,8 @@ def test_held_ranges_hold_the_data_and_stay_over_small_steps(blank):
     assert out["kept"] == [120, 280]  # the drawn range holds the data and they span half of it
     lo, hi = out["left"]
     assert lo <= 100 and hi >= 250 and [lo, hi] != [120, 280]
+    assert lo >= 100 - 0.25 * 150 - 25 and hi == 250  # room on the side the data left by, none on the other
+    assert 1 <= out["moves"] <= 3  # held for several steps after each move (5 moves without the room)
     lo, hi = out["shrunk"]
     assert 200 >= lo > 120 and 240 <= hi < 280
     lo, hi = out["reversed"]["yaxis"]["range"]

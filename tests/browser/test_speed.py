@@ -416,8 +416,8 @@ def _points(d):
     return [[float(v) for v in p.split(",")] for p in re.findall(r"-?[\d.]+,-?[\d.]+", d)]
 
 
-def _check_runs(paths, points):
-    """Each run of `points` ([x, y] in pixels, None at a gap) is one of `paths`, through those points."""
+def _runs(points):
+    """The runs of `points` ([x, y] in pixels, None at a gap)."""
     runs, run = [], []
     for p in points + [None]:
         if p is None:
@@ -426,9 +426,21 @@ def _check_runs(paths, points):
             run = []
         else:
             run.append(p)
-    assert len(runs) == len(paths)
-    for run, d in zip(runs, paths):
-        assert np.array(_points(d)) == pytest.approx(np.array(run), abs=0.006)
+    return runs
+
+
+def _subpaths(paths):
+    """The subpaths ("M ... L ...") of the `d` of each of a line's paths, in order."""
+    return [m for d in paths for m in re.findall(r"M[^M]+", d or "")]
+
+
+def _check_runs(paths, points, abs_px=0.006):
+    """Each run of `points` is one subpath of the line's `paths` (one path each as plotly draws them,
+    or several in one when drawn in place), through those points, in order."""
+    runs, drawn = _runs(points), _subpaths(paths)
+    assert len(runs) == len(drawn)
+    for points_of_run, d in zip(runs, drawn):
+        assert np.array(_points(d)) == pytest.approx(np.array(points_of_run), abs=abs_px)
 
 
 def _check_field(shown):
@@ -500,6 +512,47 @@ def test_the_conditioner_path_moves_in_place_on_a_held_axis_range(explorer, page
         xs = [v for v in now["x"] if v is not None]
         assert now["range"][0] <= min(xs) and max(xs) <= now["range"][1]
         _check_runs(now["paths"], now["points"])  # the belt's wraps may fall on other points
+    page.problems.assert_none()
+
+
+def test_a_line_broken_into_more_or_fewer_runs_is_drawn_in_place_through_plotlys_points(explorer, page):
+    # the belt's path wraps a number of times that follows the pad speed: drawn in place with another
+    # number of runs than plotly drew (a gap opened, one closed), the line passes through the points
+    # plotly's own drawing of the same values passes through
+    _open_plot(explorer, "lesson=conditioning", "trajectory")
+    out = page.evaluate("""async () => {
+      const { drawInPlace } = await import('/static/inplace.js');
+      const gd = document.getElementById('plot-trajectory');
+      const i = gd.data.findIndex((t) => t.xaxis === 'x2');
+      const t = gd.data[i], x = [...t.x], y = [...t.y], n = x.length;
+      const ok = (j) => x[j] !== null;
+      const wasRuns = gd.calcdata[i][0].node3.node().querySelectorAll('.js-line').length;
+      const open = [...x.keys()].find((j) => j > 4 && j < n - 4 && [-2, -1, 0, 1, 2].every((d) => ok(j + d)));
+      x[open] = y[open] = null;
+      const shut = [...x.keys()].filter((j) => j > 2 && j < n - 3 && !ok(j));
+      for (const j of shut.slice(0, 2)) { x[j] = x[j + 1]; y[j] = y[j + 1]; }
+      const traces = gd.data.map((tr, k) => (k === i ? { ...tr, x, y } : tr));
+      const lines = () => [...gd.calcdata[i][0].node3.node().querySelectorAll('.js-line')]
+        .map((p) => p.getAttribute('d'));
+      const xa = gd._fullLayout.xaxis2, ya = gd._fullLayout.yaxis2;
+      const points = x.map((v, j) => (v === null ? null : [xa.c2p(v), ya.c2p(y[j])]));
+      const moved = drawInPlace(gd, [i], traces);
+      const own = lines();
+      Plotly.newPlot(gd, traces.map((tr) => ({ ...tr, x: [...tr.x], y: [...tr.y] })), gd.layout);
+      return { moved, wasRuns, shut: shut.length, own, plotly: lines(), points };
+    }""")
+    assert out["moved"] and out["shut"] >= 2
+    assert len(out["own"]) == out["wasRuns"]  # the paths plotly made, one more run and two fewer in them
+    assert len(_runs(out["points"])) == out["wasRuns"] - 1 == len(out["plotly"])
+    _check_runs(out["own"], out["points"])
+    # plotly leaves out the points a straight segment passes through: its points are among those drawn
+    # here, each run starting and ending at the same points
+    own, theirs = _subpaths(out["own"]), _subpaths(out["plotly"])
+    assert len(own) == len(theirs)
+    for mine, plotly in zip(own, theirs):
+        a, b = np.array(_points(mine)), np.array(_points(plotly))
+        assert a[[0, -1]] == pytest.approx(b[[0, -1]], abs=0.011)
+        assert all(np.abs(a - p).max(axis=1).min() <= 0.011 for p in b)
     page.problems.assert_none()
 
 
