@@ -22,7 +22,8 @@ Contract of ``map_chunks(fn, chunks, progress=None)``:
 
 An engine may also carry ``chunk_seconds``, the least work one chunk should
 hold [s]: :func:`plan` sizes chunks from it and a per-item cost estimate, so
-that a chunk outweighs the engine's per-chunk overhead. A run that is
+that a chunk outweighs the engine's per-chunk overhead; and ``inline_seconds``,
+the estimated work below which all of it is one chunk. A run that is
 cancelled raises :class:`Cancelled`.
 """
 
@@ -112,6 +113,8 @@ def plan(items: Sequence[T], engine: Engine, cost: float | None = None) -> list[
     seconds = getattr(engine, "chunk_seconds", None)
     if cost is None or not seconds or not cost > 0 or not math.isfinite(cost):
         return split(items, engine.workers)
+    if cost * len(items) <= getattr(engine, "inline_seconds", 0.0):
+        return [items]
     return split(items, engine.workers, min_chunk=max(1, math.ceil(seconds / cost)))
 
 
@@ -126,11 +129,18 @@ class LocalEngine:
     chunk_seconds : float
         Least work per chunk [s] when the cost of an item is known (see :func:`plan`);
         a hand-off to the pool costs some tens of microseconds.
+    inline_seconds : float
+        Work estimated at no more than this [s] runs in the calling thread as one
+        chunk: threads share the GIL, so they speed up only the GIL-free kernels, and
+        on a job this small the hand-offs and the switching of the GIL cost more than
+        they save (the 25 runs of the roller-ripple tornado, estimated at 12.5 ms:
+        3.5 ms in the calling thread, 6.8 ms on two threads).
     """
 
-    def __init__(self, workers: int | None = None, chunk_seconds: float = 5e-4):
+    def __init__(self, workers: int | None = None, chunk_seconds: float = 5e-4, inline_seconds: float = 0.02):
         self.workers = _check_workers(workers)
         self.chunk_seconds = float(chunk_seconds)
+        self.inline_seconds = float(inline_seconds)
         self._pool: ThreadPoolExecutor | None = None
         self._lock = threading.Lock()
 

@@ -26,7 +26,7 @@ const BUSY_MS = 200; // show the busy indicator when an update takes longer than
 // server computes one state while the page draws the one before (then the newest follows).
 const SUPERSEDE_MS = 1000;
 const FRAME_FALLBACK_MS = 50; // an update waits for the next animation frame, at most this long
-const URL_MS = 250; // the address is rewritten at most this often while the setting moves
+const URL_MS = 1000; // the address is rewritten at most this often while the setting moves
 
 // The setting an update cycle fetches and draws, frozen when it starts: what the render functions
 // and the source cache read from a state ({params, sim, get(path)}).

@@ -1,10 +1,13 @@
 """Sweeps: every value equals the output's function at that point; bad inputs name the field."""
 
+import threading
+
 import numpy as np
 import pytest
 
 import cmpmodel
 from cmpmodel import OUTPUTS, LocalEngine, ParameterError, Params, sweep
+from cmpmodel.engine import plan
 
 
 def test_grid_values_equal_direct_calls_first_key_slowest():
@@ -88,3 +91,18 @@ def test_bad_inputs_name_the_field(kwargs, path, says):
     with pytest.raises(ParameterError) as err:
         sweep(Params(), **kwargs)
     assert err.value.path == path and says in str(err.value)
+
+
+def test_a_small_job_runs_in_the_calling_thread_and_a_large_one_on_the_pool():
+    eng = LocalEngine(2)
+    # the roller-ripple tornado's 25 runs at 0.5 ms each (12.5 ms): one chunk, in the calling thread
+    small = plan(list(range(25)), eng, 5e-4)
+    assert [len(c) for c in small] == [25]
+    here = threading.current_thread().name
+    assert eng.map_chunks(lambda c: threading.current_thread().name, small) == [here]
+    # 200 ms of work: about four chunks per worker, on the pool's threads
+    large = plan(list(range(400)), eng, 5e-4)
+    assert sum(len(c) for c in large) == 400 and len(large) == 8
+    names = eng.map_chunks(lambda c: threading.current_thread().name, large)
+    assert all(n.startswith("cmpmodel") for n in names)
+    eng.close()

@@ -145,7 +145,7 @@ class ExplorerPage:
 
     def settle(self, timeout: float = 30_000) -> dict:
         """Wait until an update cycle for the current parameters has finished and the address holds
-        them (it is rewritten at most every 250 ms during a run of changes); returns its record."""
+        them (it is rewritten at most once a second during a run of changes); returns its record."""
         wait_until(self.page, "() => { const e = window.cmpExplorer; return Boolean(e && e.last &&"
                    " e.stateKey && e.last.params === e.stateKey() && !e.app.urlTimer); }", None, timeout)
         return self.page.evaluate("window.cmpExplorer.last")
