@@ -21,12 +21,15 @@ let resizes = 0;
 window.addEventListener("resize", () => { resizes += 1; });
 let rootSize = 0, rootKey = "";
 
-export function plotFontSize() {
+// The root's font size [px].
+export function rootFontSize() {
   const root = document.documentElement;
   const key = `${resizes}|${root.className}|${root.getAttribute("style")}`;
   if (key !== rootKey) {
     rootKey = key;
     rootSize = parseFloat(getComputedStyle(root).fontSize) || 14;
   }
-  return Math.round(rootSize * 0.9);
+  return rootSize;
 }
+
+export const plotFontSize = () => Math.round(rootFontSize() * 0.9);

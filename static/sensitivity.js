@@ -232,7 +232,8 @@ export class SensitivityCard {
                zeroline: true, zerolinecolor: C.zeroline },
       yaxis: { type: "category", autorange: "reversed", automargin: true, categoryorder: "array",
                categoryarray: bars.map((b) => b.symbol) },
-      showlegend: false, bargap: 0.25,
+      // room on the right for the value label of a bar that grows over the next steps (inplace_bar.js)
+      margin: { l: 90, r: 48, t: 30, b: 46 }, showlegend: false, bargap: 0.25,
       annotations: rest ? [{ text: `${rest} more with no effect here`, xref: "paper", yref: "paper", x: 1, y: 0,
                              xanchor: "right", yanchor: "bottom", showarrow: false, font: { color: C.note } }] : [],
     });

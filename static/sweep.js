@@ -9,7 +9,7 @@
 
 import { ApiError, isAbort, postForBlob, postJSON, saveBlob } from "./api.js";
 import { fmt } from "./format.js";
-import { FONT_FAMILY, PALETTE as C, plotFontSize } from "./palette.js";
+import { FONT_FAMILY, PALETTE as C, plotFontSize, rootFontSize } from "./palette.js";
 import { unitLabel } from "./units.js";
 import { untabModebar } from "./cards.js";
 
@@ -246,6 +246,7 @@ export class SweepCard {
     if (!this.result || !window.Plotly) return;
     const { data } = this.result;
     const gd = this.$("plot-sweep");
+    const size = rootFontSize();
     const layout = {
       font: { family: FONT_FAMILY, size: plotFontSize() }, paper_bgcolor: "#fff", plot_bgcolor: "#fff",
       margin: { l: 70, r: 24, t: 30, b: 50 }, hovermode: "closest", showlegend: true,

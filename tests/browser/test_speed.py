@@ -723,13 +723,20 @@ REFUSALS = """async () => {
   const drawing = (gd) => [...gd.querySelectorAll('.point')].map((p) => p.innerHTML).join();
   for (const [name, x, y] of [['barsIn', [1.9, -0.9, 0.5]], ['barsSign', [2, 1, 0.5]],
                               ['barsOut', [3, -1, 0.5]], ['barsShrunk', [0.2, -0.1, 0.05]],
-                              ['barsLabel', [2, -1, 0.5]],
+                              ['barsLabel', [2, -1, 0.5]], ['barsMargin', [2, -1, 0.5]],
                               ['barsNewCategory', [2, -1, 0.5], ['a', 'b', 'd']]]) {
     const gd = await plot(bars([2, -1, 0.5]), barLayout());
     const before = { traces: bars([2, -1, 0.5]), layout: barLayout() }, drawn = drawing(gd);
     const next = bars(x, y);
-    if (name === 'barsLabel') next[0].text[0] = '+2.000000000'; // a label wider than any plotly drew
+    // a label wider than plotly drew: into the right margin (80 px), or past the figure's edge
+    if (name === 'barsMargin') next[0].text[0] = '+2.00000';
+    if (name === 'barsLabel') next[0].text[0] = '+2.000000000000000000000000000';
     out[name] = moveBarsInPlace(gd, before, next, barLayout());
+    if (name === 'barsMargin') {
+      const r = gd.querySelector('.point text').getBoundingClientRect(), g = gd.getBoundingClientRect();
+      const fl = gd._fullLayout;
+      out.marginLabel = [r.right - g.left, fl.width, fl._size.l + fl._size.w];
+    }
     if (!out[name]) out[name + 'Untouched'] = drawing(gd) === drawn;
   }
   return out;
@@ -751,6 +758,8 @@ def test_steps_only_plotly_can_draw_right_are_left_to_it(explorer, page):
     assert {k: out[k] for k in refused} == dict.fromkeys(refused, False)
     # bars moved in place when they fit; a refused move leaves plotly's drawing as it was
     assert out["barsIn"] and all(out[k + "Untouched"] for k in refused if k.startswith("bars"))
+    right, width, plot_right = out["marginLabel"]  # a label may stand in the right margin, inside the figure
+    assert out["barsMargin"] and plot_right < right <= width - 4
     page.problems.assert_none()
 
 
@@ -785,6 +794,13 @@ TORNADO = """async (own) => {
                     box: [r.left - box.left, r.top - box.top, r.right - box.left, r.bottom - box.top] });
   }
   out.width = s.w;
+  // the category labels from top to bottom, with the middle of each in the page, and plotly's order
+  out.ticks = [...gd.querySelectorAll('.yaxislayer-above .ytick text')].map((t) => {
+    const r = t.getBoundingClientRect();
+    return [t.textContent, (r.top + r.bottom) / 2 - box.top, r.right - box.left];
+  }).sort((a, b) => a[1] - b[1]);
+  out.categories = gd._fullLayout.yaxis._categories.slice();
+  out.colors = [...gd.querySelectorAll('.barlayer .point path')].map((p) => getComputedStyle(p).fill);
   if (own) { Plotly.purge(gd); gd.remove(); }
   return out;
 }"""
@@ -795,7 +811,7 @@ def test_the_tornado_moves_its_bars_in_place_where_plotly_draws_them(explorer, p
     _open_plot(explorer, "lesson=which-knob", "sensitivity")
     read = "() => window.__tornado(false)"
     page.evaluate(f"() => {{ window.__scratch = {SCRATCH}; window.__tornado = {TORNADO}; }}")
-    # (past v_p = 1.03 m/s, where β overtakes L, v_p and T_c: a new order of the bars is drawn anew)
+    # (past v_p = 1.03 m/s, where β overtakes L, v_p and T_c and the bars change places: the next test)
     _step(explorer, "slider-process-pad_speed", 3)
     before, shown = _moved_in_place(explorer, "slider-process-pad_speed", "sensitivity", read)
     assert shown["x"] != before["x"] and shown["range"] == before["range"]
@@ -822,4 +838,36 @@ def test_the_tornado_moves_its_bars_in_place_where_plotly_draws_them(explorer, p
       return out;
     }""")
     assert ranges[0] == pytest.approx(ranges[1], rel=1e-9)
+    page.problems.assert_none()
+
+
+def test_bars_that_change_places_are_moved_in_place_where_plotly_draws_them(explorer, page):
+    # past v_p = 1.03 m/s the ripple's elasticity to β overtakes those to L, v_p and T_c: the bars
+    # change places; they are moved in place, and plotly's own drawing of that chart (on the same range)
+    # has the same bars, colours, value labels and category labels in the same places
+    page.set_viewport_size({"width": 1920, "height": 1080})
+    _open_plot(explorer, "lesson=which-knob", "sensitivity")
+    page.evaluate(f"() => {{ window.__scratch = {SCRATCH}; window.__tornado = {TORNADO}; }}")
+    page.evaluate("""() => { const gd = document.getElementById('plot-sensitivity'); window.__reacts = 0;
+      gd.on('plotly_afterplot', () => { window.__reacts += 1; }); }""")
+    before = page.evaluate("() => window.__tornado(false)")
+    orders = {tuple(before["categories"])}
+    for _ in range(4):
+        _step(explorer, "slider-process-pad_speed", 1)
+        orders.add(tuple(page.evaluate("() => window.__tornado(false)")["categories"]))
+    shown = page.evaluate("() => window.__tornado(false)")
+    assert len(orders) > 1 and page.evaluate("window.__reacts") == 0  # a new order, and plotly not called
+    assert sorted(shown["categories"]) == sorted(before["categories"])
+    assert [t[0] for t in shown["ticks"]] == shown["categories"]  # top to bottom, as the axis holds them
+    assert [h[0] for h in shown["hover"]] == shown["x"]
+    own = page.evaluate("() => window.__tornado(true)")
+    assert own["categories"] == shown["categories"] and own["x"] == shown["x"]
+    assert own["colors"] == shown["colors"]
+    assert [t[0] for t in own["ticks"]] == [t[0] for t in shown["ticks"]]
+    places = [np.array([t[1:] for t in chart["ticks"]]) for chart in (own, shown)]
+    assert places[0] == pytest.approx(places[1], abs=1)
+    for mine, theirs in zip(shown["bars"], own["bars"]):
+        assert mine["text"] == theirs["text"]
+        assert _numbers(mine["d"]) == pytest.approx(_numbers(theirs["d"]), abs=0.02)
+        assert mine["box"] == pytest.approx(theirs["box"], abs=1)
     page.problems.assert_none()
