@@ -318,7 +318,8 @@ export class Compare {
     return paths.length ? paths.map((p) => this.state.specs.get(p).symbol || p).join(", ") : "nothing (the defaults)";
   }
 
-  // Each headline number per snapshot, with its difference from the current setting.
+  // Each headline number per snapshot, with its difference from the current setting. The table is
+  // built anew when its rows or columns change; at a slider step only the numbers are rewritten.
   renderTable() {
     const table = this.box?.querySelector("#compare-table");
     if (!table) return;
@@ -326,38 +327,56 @@ export class Compare {
     table.hidden = !this.snapshots.length || !current;
     if (table.hidden) return;
     const drive = DRIVE[current.drive_torque];
+    const rows = [["current", "", current, null], ...this.snapshots.map((s) =>
+      [s.name, s.color, s.cache.isCurrent(ALWAYS, s) ? s.cache.data(ALWAYS) : null, s.name])];
+    const known = (t) => Boolean(t && !t.skipped);
+    const shape = JSON.stringify([drive.symbol, rows.map(([label, color, t]) => [label, color, known(t)])]);
+    if (table.dataset.shape !== shape) {
+      table.dataset.shape = shape;
+      this.#buildTable(table, drive, rows, known);
+    }
+    const body = table.tBodies[0];
+    const write = (span, text) => { if (span.textContent !== text) span.textContent = text; };
+    rows.forEach(([, , t, snapName], i) => {
+      if (!known(t)) return;
+      HEADLINE.forEach(([key, , get], k) => {
+        const td = body.rows[i].cells[k + 1];
+        const v = t.drive_torque === current.drive_torque || key !== "drive" ? get(t) : null;
+        const si = v === null || v === undefined ? "" : String(v);
+        if (td.dataset.si !== si) td.dataset.si = si;
+        write(td.querySelector(".value"), fmt(v, 4));
+        if (snapName) write(td.querySelector(".diff"), difference(v, get(current)));
+      });
+    });
+  }
+
+  #buildTable(table, drive, rows, known) {
     const heads = ["", `M<sub>s</sub> [N·m]`, `${drive.symbol} [N·m]`, "F/(pπR²)", `M<sub>s</sub>/${drive.symbol}`];
     table.innerHTML = `<thead><tr>${heads.map((h) => `<th>${h}</th>`).join("")}</tr></thead><tbody></tbody>`;
     const body = table.querySelector("tbody");
-    const row = (label, color, t, snapName) => {
+    for (const [label, color, t, snapName] of rows) {
       const tr = document.createElement("tr");
       if (snapName) tr.dataset.snapshot = snapName;
       const th = document.createElement("th");
       th.textContent = label;
       if (color) th.style.color = color;
       tr.appendChild(th);
-      for (const [key, , get] of HEADLINE) {
+      for (const [key] of HEADLINE) {
         const td = document.createElement("td");
         td.dataset.quantity = key;
-        if (!t || t.skipped) { td.textContent = "…"; tr.appendChild(td); continue; }
-        const v = t.drive_torque === current.drive_torque || key !== "drive" ? get(t) : null;
-        td.dataset.si = v === null || v === undefined ? "" : String(v);
+        if (!known(t)) { td.textContent = "…"; tr.appendChild(td); continue; }
         const value = document.createElement("span");
         value.className = "value";
-        value.textContent = fmt(v, 4);
         td.appendChild(value);
         if (snapName) {
           const diff = document.createElement("span");
           diff.className = "diff";
-          diff.textContent = difference(v, get(current));
           td.append(" ", diff);
         }
         tr.appendChild(td);
       }
       body.appendChild(tr);
-    };
-    row("current", "", current, null);
-    for (const s of this.snapshots) row(s.name, s.color, s.cache.isCurrent(ALWAYS, s) ? s.cache.data(ALWAYS) : null, s.name);
+    }
   }
 
   // The comparison as CSV: every parameter and option (SI) and the headline numbers, for the

@@ -80,6 +80,9 @@ def test_two_snapshots_are_overlaid_and_compared_in_the_headline(explorer, page,
         d = t.roller_torque - current.roller_torque
         assert diff.startswith("-") and f"{100 * d / current.roller_torque:.3g}" in diff, diff
     assert explorer.readout("drive") == pytest.approx(current.roller_torque, rel=1e-9)
+    # (the numbers are rewritten in the table built when B was pinned: the current row follows the setting)
+    now = page.locator("#compare-table tbody tr:not([data-snapshot]) td[data-quantity='drive']")
+    assert float(now.get_attribute("data-si")) == pytest.approx(current.roller_torque, rel=1e-9)
     page.screenshot(path=str(artifacts_dir / "whatif-compare-1366x768.png"))
     # rename and remove
     name_box = page.locator(".compare-chip[data-snapshot='B'] input")
