@@ -263,11 +263,12 @@ export class Controls {
   // Show the state's values (in the current units) in the controls; hide what the tool kind lacks.
   refresh(paths = null, how = {}) {
     const tool = this.state.params.tool?.kind;
+    const show = (el, shown) => { if (el.hidden === shown) el.hidden = !shown; };
     for (const c of this.controls.values()) {
-      c.wrap.hidden = Boolean(tool && c.spec.tools && c.spec.tools.length && !c.spec.tools.includes(tool));
+      show(c.wrap, !(tool && c.spec.tools && c.spec.tools.length && !c.spec.tools.includes(tool)));
     }
     for (const group of this.groupsEl.querySelectorAll("details.group")) {
-      group.hidden = ![...group.querySelectorAll(".param")].some((el) => !el.hidden);
+      show(group, [...group.querySelectorAll(".param")].some((el) => !el.hidden));
     }
     for (const [path, c] of this.controls) {
       if (paths && !paths.includes(path)) continue;
@@ -315,12 +316,14 @@ export class Controls {
     if (group) group.open = true;
   }
 
+  // (each write only where it changes something: every update cycle clears every control's error,
+  // and a class or attribute set again to its value still makes the browser restyle the control)
   clearError(path) {
     const c = this.controls.get(path);
     if (!c) return;
-    c.err.hidden = true;
-    c.err.textContent = "";
-    c.wrap.classList.remove("invalid");
+    if (!c.err.hidden) c.err.hidden = true;
+    if (c.err.textContent) c.err.textContent = "";
+    if (c.wrap.classList.contains("invalid")) c.wrap.classList.remove("invalid");
     if (this.invalid.delete(path)) this.onValidity();
   }
 

@@ -139,15 +139,17 @@ export class Presenter {
     el("presenter-exit").addEventListener("click", () => this.leave());
   }
 
+  // (after every update cycle: each text and flag written only where it changes)
   #title() {
     if (!el("presenter-title")) return;
     const l = this.lessons.lesson;
-    el("presenter-title").textContent = l ? `${l.title} · prediction ${this.lessons.step + 1} of ${l.prediction.length}`
-      : "CMP Friction Explorer";
-    el("presenter-keys").textContent = l ? "→ / Page Down: answer, then next · ← / Page Up: back · 1–9: pick · Esc: leave"
-      : "Esc: leave presenter mode";
-    el("presenter-plots").hidden = Boolean(l);
-    el("presenter-print").hidden = !l && !this.summary?.records.size;
+    const put = (id, key, value) => { if (el(id)[key] !== value) el(id)[key] = value; };
+    put("presenter-title", "textContent", l ? `${l.title} · prediction ${this.lessons.step + 1} of ${l.prediction.length}`
+      : "CMP Friction Explorer");
+    put("presenter-keys", "textContent", l ? "→ / Page Down: answer, then next · ← / Page Up: back · 1–9: pick · Esc: leave"
+      : "Esc: leave presenter mode");
+    put("presenter-plots", "hidden", Boolean(l));
+    put("presenter-print", "hidden", !l && !this.summary?.records.size);
     const shown = new Set(this.#plots());
     for (const box of el("presenter-plot-list").querySelectorAll("input")) box.checked = shown.has(box.value);
   }
