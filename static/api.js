@@ -39,8 +39,6 @@ export async function postJSON(url, body, signal) {
 export class EarlyRequest {
   #held = null; // {key, controller, promise}
 
-  get key() { return this.#held?.key; }
-
   // Send `body` to `url` now (cancelling the one held for another key).
   ask(key, url, body) {
     if (this.#held?.key === key) return;

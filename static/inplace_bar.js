@@ -111,7 +111,7 @@ export function moveBarsInPlace(gd, before, traces, layout) {
 // categories (y, the axis's category array) and in the bars' colours, with no patterns, and the
 // category labels drawn are plain text (they are rewritten in place).
 function sameBarsElsewhere(gd, before, traces, layout) {
-  const t = traces[0], was = before.traces[0], fd = gd._fullData[0];
+  const t = traces[0], was = before.traces[0];
   const bare = (tr, lay) => {
     const { pattern, ...marker } = tr.marker || {};
     const shapes = pattern?.shape;
@@ -121,7 +121,6 @@ function sameBarsElsewhere(gd, before, traces, layout) {
   };
   const a = bare(was, before.layout), b = bare(t, layout);
   if (a === null || a !== b || !isData(t.y) || !Array.isArray(t.marker?.color)) return false;
-  if (fd.marker?.pattern?.shape && [].concat(fd.marker.pattern.shape).some((x) => x)) return false;
   const cats = gd._fullLayout.yaxis?._categories;
   if (!Array.isArray(cats) || cats.length !== t.y.length || new Set(t.y).size !== t.y.length) return false;
   if ([...cats].sort().join("\n") !== [...t.y].sort().join("\n")) return false;

@@ -42,9 +42,9 @@ export function tornadoBars(answer, output, limit = TORNADO_BARS) {
   return { bars: bars.slice(0, limit), rest: Object.keys(el).length - Math.min(bars.length, limit) };
 }
 
-function layoutBase(extra) {
+function layoutBase({ margin, ...extra }) {
   return { font: { family: FONT_FAMILY, size: plotFontSize() }, paper_bgcolor: "#fff", plot_bgcolor: "#fff",
-           margin: { l: 90, r: 24, t: 30, b: 46 }, hovermode: "closest", ...extra };
+           margin: { l: 90, r: 24, t: 30, b: 46, ...margin }, hovermode: "closest", ...extra };
 }
 
 const CONFIG = { responsive: true, displaylogo: false, showSendToCloud: false, showEditInChartStudio: false,
@@ -233,7 +233,7 @@ export class SensitivityCard {
       yaxis: { type: "category", autorange: "reversed", automargin: true, categoryorder: "array",
                categoryarray: bars.map((b) => b.symbol) },
       // room on the right for the value label of a bar that grows over the next steps (inplace_bar.js)
-      margin: { l: 90, r: 48, t: 30, b: 46 }, showlegend: false, bargap: 0.25,
+      margin: { r: 48 }, showlegend: false, bargap: 0.25,
       annotations: rest ? [{ text: `${rest} more with no effect here`, xref: "paper", yref: "paper", x: 1, y: 0,
                              xanchor: "right", yanchor: "bottom", showarrow: false, font: { color: C.note } }] : [],
     });
