@@ -8,8 +8,9 @@
 // Only the simplest traces take this path: scatter lines (linear segments, no text or error bars;
 // with gaps where nothing is filled), scatter markers of one size and angle, over linear or log
 // axes, filled to nothing or to the previous line (`tonexty`); heatmaps drawn pixel per brick
-// (`zsmooth: "fast"`) on a fixed colour range. The y values may change, and the x values and a
-// heatmap's z where the axis has a fixed range. Anything else is left to plotly (returns false).
+// (`zsmooth: "fast"`) on a given colour range. The y values may change, and the x values where the
+// axis has a fixed range, and a heatmap's z, its colour range and its colour bar's ticks
+// (inplace_heatmap.js). Anything else is left to plotly (returns false).
 // Plotly's own records are updated alongside (the traces' values and customdata, the calcdata
 // read by hover), so hover shows the new values; what only a full pass recomputes (the autorange
 // extremes) is made right by a full drawing when the plot is autoscaled or resized (cards.js).
@@ -119,7 +120,7 @@ export function drawInPlace(gd, changed, traces) {
       // only z may move: the bricks stay where they are, hover's data with them
       const hover = !("customdata" in t) || sameValues(t.customdata, fd.customdata);
       if (!sameValues(t.x, fd.x) || !sameValues(t.y, fd.y) || !hover) return false;
-      const paint = paintHeatmap(fd, cd, t, xa, ya);
+      const paint = paintHeatmap(fd, cd, t, xa, ya, gd);
       if (!paint) return false;
       writes.push(paint);
       continue;

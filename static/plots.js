@@ -340,6 +340,26 @@ function heldColours(ctx, i, z) {
   return { zmin, zmax };
 }
 
+// The ticks of a colour bar over [zmin, zmax], given to plotly as values and texts
+// ({tickmode: "array", tickvals, ticktext}): about six steps of 1, 2 or 5 times a power of ten,
+// labelled as plotly labels its own (the decimals the step needs, trailing zeros dropped, a minus sign). A step that moves the colour range then writes the
+// new ticks into the bar drawn (inplace_heatmap.js) instead of plotly drawing the figure anew.
+export function colourTicks(zmin, zmax) {
+  const span = zmax - zmin;
+  if (!(span > 0) || !Number.isFinite(span)) return {};
+  const raw = span / 6, p = 10 ** Math.floor(Math.log10(raw));
+  const step = [1, 2, 5, 10].map((m) => m * p).find((s) => s >= raw * (1 - 1e-9));
+  const digits = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
+  const tickvals = [], ticktext = [];
+  for (let k = Math.ceil(zmin / step - 1e-9); k <= Math.floor(zmax / step + 1e-9); k++) {
+    const v = Number((k * step).toFixed(digits));
+    if (v < zmin || v > zmax) continue;
+    tickvals.push(v);
+    ticktext.push((v < 0 ? "\u2212" : "") + String(Number(Math.abs(v).toFixed(digits))));
+  }
+  return { tickmode: "array", tickvals, ticktext };
+}
+
 function renderField(data, ctx) {
   const k = data.kinematics;
   const lu = ctx.unit("wafer.radius"), vu = ctx.unit("process.pad_speed");
@@ -363,7 +383,8 @@ function renderField(data, ctx) {
   });
   const traces = [
     { type: "heatmap", x, y, z, zmin, zmax, colorscale: "YlGnBu", reversescale: true, zsmooth: "fast",
-      hoverongaps: false, colorbar: { thickness: 10, title: { text: axisTitle("|v_r|", vu), side: "right" } },
+      hoverongaps: false,
+      colorbar: { thickness: 10, ...colourTicks(zmin, zmax), title: { text: axisTitle("|v_r|", vu), side: "right" } },
       hovertemplate: `x %{x:.3g}, y %{y:.3g} ${unitLabel(lu)}<br>|v_r| %{z:.4g} ${unitLabel(vu)}<extra></extra>` },
     { type: "scatter", mode: "lines", x: lx, y: ly, line: { color: C.fast, width: 1.6 }, hoverinfo: "skip",
       name: "friction force on the wafer", showlegend: true },

@@ -19,6 +19,12 @@ export const SHRINK = 0.5; // the range is set again when the data span fewer th
 export const GROW = 0.25;
 
 // (the positions of shapes and annotations, SHAPE_AT and NOTE_AT, a move may change: drawn in place)
+// What else a heatmap may change when its move is drawn in place: its colour range and its colour
+// bar's ticks (inplace_heatmap.js).
+const colours = (t) => (t.type === "heatmap"
+  ? JSON.stringify([t.zmin, t.zmax, t.colorbar?.tickvals, t.colorbar?.ticktext]) : "");
+const withoutColours = (t) => (t.type === "heatmap" ? { ...t, zmin: undefined, zmax: undefined,
+  colorbar: t.colorbar && { ...t.colorbar, tickvals: undefined, ticktext: undefined } } : t);
 const without = (o, keys) => Object.fromEntries(Object.entries(o).filter(([k]) => !keys.includes(k)));
 
 // The marks of a layout with their positions left out.
@@ -28,10 +34,10 @@ function marksKey(layout) {
 }
 
 // The structure of a figure: traces and layout with every per-point array replaced by its length,
-// and the shapes and annotations without their positions.
+// the shapes and annotations without their positions, the heatmaps without their colour ranges.
 export function structureKey(traces, layout) {
   const frame = { ...layout, ...marksKey(layout) };
-  return JSON.stringify([traces, frame], (k, v) => (DATA_KEYS.has(k) && isData(v) ? v.length : v));
+  return JSON.stringify([traces.map(withoutColours), frame], (k, v) => (DATA_KEYS.has(k) && isData(v) ? v.length : v));
 }
 
 // Whether a shape or an annotation of `layout` stands elsewhere than in `before`.
@@ -93,8 +99,9 @@ export function rangeUpdates(fullLayout, layout, traces, ours) {
 
 // Move the plot `gd`, drawn from `before` (its traces and structure key), to `traces` and `layout`
 // without redrawing it. Returns a promise that resolves once plotly has drawn the move, or false
-// (having done nothing) when the structure or a value other than y, customdata, x and z changed,
-// when x or z changed and the move cannot be drawn in place (inplace.js), when an axis is not
+// (having done nothing) when the structure or a value other than y, customdata, x and z (and a
+// heatmap's colour range and ticks) changed, when one of those but y and customdata changed and
+// the move cannot be drawn in place (inplace.js), when an axis is not
 // linear, or when nothing is drawn yet.
 export function moveTraces(gd, before, traces, layout) {
   if (!before || !gd._fullLayout || !gd._fullData || typeof Plotly.animate !== "function") return false;
@@ -110,6 +117,7 @@ export function moveTraces(gd, before, traces, layout) {
       moved = true;
       onlyInPlace ||= IN_PLACE_ONLY.includes(k);
     }
+    if (b.type === "heatmap" && colours(a) !== colours(b)) moved = onlyInPlace = true;
     if (moved) changed.push(i);
   }
   // a mark that moved is written into the drawing, or plotly draws the figure anew

@@ -378,3 +378,35 @@ def test_held_ranges_hold_the_data_and_stay_over_small_steps(blank):
     assert 200 >= lo > 120 and 240 <= hi < 280
     lo, hi = out["reversed"]["yaxis"]["range"]
     assert lo > hi and hi <= 20 and lo >= 30
+
+
+def test_colour_bar_ticks_are_round_steps_inside_the_range_labelled_with_the_decimals_they_need(blank):
+    out = run(blank, """
+      const { colourTicks } = await import('/static/plots.js');
+      const cases = [[120, 280], [0, 1.25], [0.35, 0.4125], [-3, 7.5], [0, 0.00698], [987.5, 1012.5], [1, 1]];
+      const given = cases.map(([lo, hi]) => [lo, hi, colourTicks(lo, hi)]);
+      let bad = 0;
+      for (let i = 0; i < 5000; i++) {
+        const lo = (Math.random() - 0.3) * 10 ** (4 * Math.random() - 2);
+        const hi = lo + 10 ** (4 * Math.random() - 2);
+        const t = colourTicks(lo, hi);
+        const ok = t.tickvals.length >= 2 && t.tickvals.length <= 11
+          && t.tickvals.every((v, k) => v >= lo && v <= hi && (k === 0 || v > t.tickvals[k - 1]))
+          && t.ticktext.every((s, k) => Math.abs(Number(s.replace('\\u2212', '-')) - t.tickvals[k])
+                                        <= 1e-9 * Math.abs(hi));
+        if (!ok) bad++;
+      }
+      return { given, bad };
+    """)
+    assert out["bad"] == 0
+    by_range = {(lo, hi): t for lo, hi, t in out["given"]}
+    assert by_range[(120, 280)]["ticktext"] == ["150", "200", "250"]  # steps of 50 over 160
+    assert by_range[(0, 1.25)]["ticktext"] == ["0", "0.5", "1"]  # trailing zeros dropped, as plotly does
+    assert by_range[(0.35, 0.4125)]["ticktext"] == ["0.36", "0.38", "0.4"]
+    assert by_range[(-3, 7.5)]["ticktext"] == ["\u22122", "0", "2", "4", "6"]  # plotly's minus sign
+    assert by_range[(0, 0.00698)]["ticktext"] == ["0", "0.002", "0.004", "0.006"]
+    assert by_range[(987.5, 1012.5)]["tickvals"] == [990, 995, 1000, 1005, 1010]
+    assert by_range[(120, 280)]["tickvals"] == [150, 200, 250]
+    assert by_range[(1, 1)] == {}  # no span: plotly's own ticks
+    for _, _, t in out["given"][:-1]:
+        assert t["tickmode"] == "array" and len(t["tickvals"]) == len(t["ticktext"])

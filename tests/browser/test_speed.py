@@ -490,6 +490,53 @@ def test_the_velocity_field_is_repainted_in_place_and_matches_plotlys_own_drawin
     page.problems.assert_none()
 
 
+# The velocity field's colour bar as drawn: its range, each tick label's text and position, the
+# plot area, the bar's box and the title's place.
+COLOUR_BAR = """() => {
+  const gd = document.getElementById('plot-velocity-field'), fd = gd._fullData[0];
+  const cb = gd.querySelector('.colorbar');
+  return { range: [fd.zmin, fd.zmax], size: gd._fullLayout._size,
+           ticks: [...cb.querySelectorAll('.cbaxis text')].map((t) => [t.textContent,
+             Number(/translate\\(0,([-\\d.]+)\\)/.exec(t.getAttribute('transform'))[1])]),
+           bg: Number(cb.querySelector('.cbbg').getAttribute('width')),
+           title: cb.querySelector('.cbtitle').getAttribute('transform'),
+           rendered: Number(gd.dataset.rendered) };
+}"""
+
+
+def test_a_new_colour_range_is_written_into_the_colour_bar_where_plotly_puts_its_ticks(explorer, page):
+    _open_plot(explorer, "lesson=relative-velocity", "velocity-field")
+    page.evaluate(COUNT_PLOTLY)
+    first = page.evaluate(COLOUR_BAR)
+    shown, seen = first, [first["range"]]
+    for _ in range(30):  # pad-speed steps until the colour range has moved twice
+        _step(explorer, "slider-process-pad_speed", 2)
+        shown = page.evaluate(COLOUR_BAR)
+        if shown["range"] != seen[-1]:
+            seen.append(shown["range"])
+        if len(seen) == 3:
+            break
+    assert len(seen) == 3, seen
+    calls = {k: v for k, v in page.evaluate("window.__calls").items() if k.startswith("plot-velocity-field")}
+    assert calls == {}, calls  # painted and labelled in place: plotly was not called
+    labels = [float(t.replace("\u2212", "-")) for t, _ in shown["ticks"]]
+    lo, hi = shown["range"]
+    assert len(labels) >= 3 and all(lo <= v <= hi for v in labels) and labels == sorted(labels)
+    assert shown["ticks"] != first["ticks"]
+    _check_field(page.evaluate(FIELD))
+    # plotly's own drawing of the same figure: the same labels at the same heights, the same plot
+    # area, bar and title
+    page.evaluate("() => { const c = window.cmpExplorer.app.cards;"
+                  " c.draw(c.plots.find((p) => p.id === 'velocity-field'), true); }")
+    own = page.evaluate(COLOUR_BAR)
+    assert own["rendered"] > shown["rendered"] and own["range"] == shown["range"]
+    assert [t for t, _ in own["ticks"]] == [t for t, _ in shown["ticks"]]
+    assert [y for _, y in own["ticks"]] == pytest.approx([y for _, y in shown["ticks"]], abs=0.011)
+    assert own["size"] == shown["size"] and own["bg"] == pytest.approx(shown["bg"], abs=0.01)
+    assert own["title"] == shown["title"]
+    page.problems.assert_none()
+
+
 # The conditioner's path on the belt plot: per trace its line paths and its points in pixels, the
 # axis ranges, and the answer's path along the pad.
 TRAJECTORY = """() => {
@@ -691,6 +738,7 @@ REFUSALS = """async () => {
     const gd = await plot([markers(extra, name === 'markers' ? 4 : 12)], fixed);
     out[name] = drawInPlace(gd, [0], [markers(extra, 5)]);
   }
+  const bar = (vals) => ({ tickmode: 'array', tickvals: vals, ticktext: vals.map(String) });
   const heat = (extra) => ({ type: 'heatmap', x: [0, 1, 2, 3], y: [0, 1], z: [[1, 2, 3, 4], [2, null, 4, 5]],
                              zmin: 0, zmax: 10, zsmooth: 'fast', ...extra });
   const z2 = [[2, 3, 4, 5], [3, null, 5, 6]];
@@ -699,9 +747,23 @@ REFUSALS = """async () => {
     ['heatCustom', { customdata: [['a', 'b', 'c', 'd'], ['e', 'f', 'g', 'h']] },
      { z: z2, customdata: [['A', 'b', 'c', 'd'], ['e', 'f', 'g', 'h']] }],
     ['heatGaps', { connectgaps: true }, { z: z2 }], ['heatText', { texttemplate: '%{z}' }, { z: z2 }],
-    ['heatAuto', { zmin: undefined, zmax: undefined }, { z: z2 }]]) {
+    ['heatAuto', { zmin: undefined, zmax: undefined }, { z: z2 }],
+    // a new colour range: its ticks written into a bar whose ticks are given and whose widest label
+    // keeps its width; a bar whose ticks plotly chooses, or whose labels widen, is plotly's to draw
+    ['heatBar', { colorbar: bar([0, 5, 10]) }, { z: z2, zmax: 12, colorbar: bar([0, 5, 10]) }],
+    ['heatBarCount', { colorbar: bar([0, 5, 10]) },
+     { z: z2, zmax: 14, colorbar: bar([0, 2, 4, 6, 8, 10, 12, 14]) }],
+    ['heatBarAuto', {}, { z: z2, zmax: 12 }],
+    ['heatBarWider', { colorbar: bar([0, 5, 10]) }, { z: z2, zmax: 100, colorbar: bar([0, 50, 100]) }]]) {
     const gd = await plot([heat(extra)], fixed);
     out[name] = drawInPlace(gd, [0], [{ ...heat(extra), ...change }]);
+    if (name === 'heatBarCount') { // the bar written, then as plotly draws the new figure
+      const ticks = () => [...gd.querySelectorAll('.cbaxis text')]
+        .map((t) => [t.textContent, t.getAttribute('transform')]);
+      out.barTicks = ticks();
+      await Plotly.react(gd, [{ ...heat(extra), ...change }], { width: 400, height: 300, ...fixed });
+      out.barOwnTicks = ticks();
+    }
   }
   const note = (x) => ({ x, y: 0.5, xref: 'x', yref: 'paper', text: 'NOTE', showarrow: false });
   const line = (y) => ({ type: 'line', xref: 'paper', x0: 0, x1: 1, yref: 'y', y0: y, y1: y });
@@ -747,14 +809,17 @@ def test_steps_only_plotly_can_draw_right_are_left_to_it(explorer, page):
     explorer.open()
     out = page.evaluate(REFUSALS)
     assert out["markers"] and out["heatZ"] and out["noteIn"] and out["lineIn"]  # drawn in place
+    assert out["heatBar"] and out["heatBarCount"]
+    assert len(out["barTicks"]) == 8 and out["barTicks"] == out["barOwnTicks"]  # 3 ticks became 8
     assert out["noteText"] == "NOTE"
     # refused: a marker plotly hid outside the axes (cliponaxis false) or turned toward its neighbour;
     # a heatmap whose bricks move, whose hover data or cell labels change, whose gaps plotly fills in,
-    # or whose colour range follows the data; an annotation drawn outside the axes (plotly left it
+    # whose colour range follows the data, or whose new colour range needs ticks plotly chooses or
+    # wider labels; an annotation drawn outside the axes (plotly left it
     # blank) or moved out of them; a line moved out of the axes
     refused = ["clipOff", "angleref", "heatX", "heatCustom", "heatGaps", "heatText", "heatAuto",
-               "noteOff", "noteOut", "lineOut", "barsSign", "barsOut", "barsShrunk", "barsLabel",
-               "barsNewCategory"]
+               "heatBarAuto", "heatBarWider", "noteOff", "noteOut", "lineOut", "barsSign", "barsOut",
+               "barsShrunk", "barsLabel", "barsNewCategory"]
     assert {k: out[k] for k in refused} == dict.fromkeys(refused, False)
     # bars moved in place when they fit; a refused move leaves plotly's drawing as it was
     assert out["barsIn"] and all(out[k + "Untouched"] for k in refused if k.startswith("bars"))
