@@ -291,9 +291,10 @@ export class PlotCards {
       }
       if (def.explainByTool) {
         const tool = state.get("tool.kind");
-        el(`card-${def.id}`).querySelector(".explain").textContent = def.explainByTool[tool] ?? def.explain;
+        const explain = el(`card-${def.id}`).querySelector(".explain"), text = def.explainByTool[tool] ?? def.explain;
+        if (explain.textContent !== text) explain.textContent = text;
       }
-      errBox.hidden = true;
+      if (!errBox.hidden) errBox.hidden = true;
       gd.dataset.rendered = String(Number(gd.dataset.rendered || 0) + 1);
       this.drawn.set(def.id, key);
     } catch (err) {

@@ -324,8 +324,9 @@ export class Compare {
     const table = this.box?.querySelector("#compare-table");
     if (!table) return;
     const current = this.explorer.cache.data(ALWAYS);
-    table.hidden = !this.snapshots.length || !current;
-    if (table.hidden) return;
+    const hide = !this.snapshots.length || !current;
+    if (table.hidden !== hide) table.hidden = hide;
+    if (hide) return;
     const drive = DRIVE[current.drive_torque];
     const rows = [["current", "", current, null], ...this.snapshots.map((s) =>
       [s.name, s.color, s.cache.isCurrent(ALWAYS, s) ? s.cache.data(ALWAYS) : null, s.name])];

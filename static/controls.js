@@ -256,7 +256,8 @@ export class Controls {
     this.derived.set(path, value);
     const c = this.controls.get(path);
     if (c && c.number && this.state.get(path) === null) {
-      c.number.placeholder = `auto ${fmt(this.units.toDisplay(value, this.state.unitOf(path)), 4)}`;
+      const text = `auto ${fmt(this.units.toDisplay(value, this.state.unitOf(path)), 4)}`;
+      if (c.number.placeholder !== text) c.number.placeholder = text; // (a write restyles the field)
     }
   }
 
@@ -270,38 +271,40 @@ export class Controls {
     for (const group of this.groupsEl.querySelectorAll("details.group")) {
       show(group, [...group.querySelectorAll(".param")].some((el) => !el.hidden));
     }
+    // (each property written only where it changes: a write restyles the control even when equal)
+    const set = (node, key, value) => { if (node[key] !== value) node[key] = value; };
     for (const [path, c] of this.controls) {
       if (paths && !paths.includes(path)) continue;
       const spec = c.spec;
       const v = this.state.get(path);
       const tip = this.#tooltip(spec);
-      c.label.title = tip;
-      c.info.title = tip;
-      c.tip.textContent = tip;
-      if (c.checkbox) { c.checkbox.checked = Boolean(v); continue; }
-      if (c.select) { c.select.value = v; continue; }
+      set(c.label, "title", tip);
+      set(c.info, "title", tip);
+      set(c.tip, "textContent", tip);
+      if (c.checkbox) { set(c.checkbox, "checked", Boolean(v)); continue; }
+      if (c.select) { set(c.select, "value", v); continue; }
       const unit = this.state.unitOf(path);
-      c.unitEl.textContent = unitLabel(unit);
+      set(c.unitEl, "textContent", unitLabel(unit));
       const isAuto = v === null;
-      if (c.auto) c.auto.checked = isAuto;
+      if (c.auto) set(c.auto, "checked", isAuto);
       if (c.number) {
-        c.number.disabled = isAuto;
-        c.number.min = String(this.units.toDisplay(spec.minimum, unit));
-        c.number.max = String(this.units.toDisplay(spec.maximum, unit));
+        set(c.number, "disabled", isAuto);
+        set(c.number, "min", String(this.units.toDisplay(spec.minimum, unit)));
+        set(c.number, "max", String(this.units.toDisplay(spec.maximum, unit)));
         if (how.from !== "number") {
-          c.number.value = isAuto || typeof v !== "number" ? (typeof v === "number" || isAuto ? "" : String(v))
-            : fmt(this.units.toDisplay(v, unit), 5);
+          set(c.number, "value", isAuto || typeof v !== "number" ? (typeof v === "number" || isAuto ? "" : String(v))
+            : fmt(this.units.toDisplay(v, unit), 5));
         }
         if (isAuto) {
           const d = this.derived.get(path);
-          c.number.placeholder = d === undefined ? "auto" : `auto ${fmt(this.units.toDisplay(d, unit), 4)}`;
+          set(c.number, "placeholder", d === undefined ? "auto" : `auto ${fmt(this.units.toDisplay(d, unit), 4)}`);
         }
       }
       if (c.slider) {
-        c.slider.disabled = isAuto;
-        if (how.from !== "slider" && typeof v === "number") c.slider.value = String(this.#toPos(spec, v));
+        set(c.slider, "disabled", isAuto);
+        if (how.from !== "slider" && typeof v === "number") set(c.slider, "value", String(this.#toPos(spec, v)));
         const shown = typeof v === "number" ? `${fmt(this.units.toDisplay(v, unit), 4)} ${unitLabel(unit)}` : "auto";
-        c.slider.setAttribute("aria-valuetext", shown.trim());
+        if (c.slider.getAttribute("aria-valuetext") !== shown.trim()) c.slider.setAttribute("aria-valuetext", shown.trim());
       }
     }
   }

@@ -202,11 +202,14 @@ export class Explorer {
     });
   }
 
-  #headline(view = this.state) {
+  // `sources`: those of the update cycle drawing it; while the time series it fetches is on its way,
+  // the note on the starting torques stays as it is (it followed each answer, and blinked at each step).
+  #headline(view = this.state, sources = null) {
     const t = this.cache.data(ALWAYS);
     if (t) renderHeadline(t);
-    const sim = this.cache.isCurrent("simulate", view) ? this.cache.data("simulate") : null;
-    renderStartTorques(sim, Boolean(view.get("pattern.enabled")));
+    const current = this.cache.isCurrent("simulate", view);
+    if (!current && sources?.includes("simulate")) return;
+    renderStartTorques(current ? this.cache.data("simulate") : null, Boolean(view.get("pattern.enabled")));
   }
 
   // ----------------------------------------------------------------- the update cycle
@@ -236,7 +239,7 @@ export class Explorer {
       .then(() => {
         const src = sources[i];
         if (cycle !== this.cycle) return;
-        if (src === ALWAYS || src === "simulate") this.#headline(state);
+        if (src === ALWAYS || src === "simulate") this.#headline(state, sources);
         // a plot moved in place is drawn a moment later: the cycle ends when it is
         return Promise.all(plots.filter((p) => p.sources.includes(src)).map((p) => this.cards.draw(p, false, state)));
       })
@@ -244,7 +247,7 @@ export class Explorer {
     clearTimeout(busy);
     if (cycle !== this.cycle) return; // a newer update is running
     this.running = null;
-    el("busy").hidden = true;
+    if (!el("busy").hidden) el("busy").hidden = true;
     if (!failures.length && this.state.key() === paramsKey) this.lastGood = state.params;
     this.#showFailures(failures);
     this.#markInvalid(state);
@@ -276,9 +279,9 @@ export class Explorer {
     el("headline").classList.toggle("stale", invalid);
     const note = el("headline-note");
     if (note) {
-      note.hidden = !invalid;
-      note.textContent = invalid ? "These numbers and the plots are for the last valid setting: "
-        + "correct the marked entry." : "";
+      if (note.hidden === invalid) note.hidden = !invalid;
+      const text = invalid ? "These numbers and the plots are for the last valid setting: correct the marked entry." : "";
+      if (note.textContent !== text) note.textContent = text;
     }
   }
 
@@ -286,8 +289,8 @@ export class Explorer {
     const box = el("global-error");
     if (!failures.length) {
       this.controls.clearErrors();
-      box.hidden = true;
-      box.textContent = "";
+      if (!box.hidden) box.hidden = true;
+      if (box.textContent) box.textContent = "";
       return;
     }
     const seen = new Set();

@@ -17,11 +17,29 @@ export const DRIVE = {
 
 const METHODS = [["exact", "exact (eq. 5, 11)"], ["linear", "linear (eq. 7)"], ["fast_pad", "fast pad (eqs. 10, 14)"]];
 
+// Text and attributes are written only where they change: an update cycle that rewrote them all
+// restyled and laid out the headline at every slider step.
+const write = (node, text) => { if (node.textContent !== text) node.textContent = text; };
+
 // A readout shows the number; its SI value stays in data-si (read by the tests).
 function setReadout(id, value) {
   const node = el(id);
-  node.textContent = fmt(value, 4);
-  node.dataset.si = value === null || value === undefined ? "" : String(value);
+  write(node, fmt(value, 4));
+  const si = value === null || value === undefined ? "" : String(value);
+  if (node.dataset.si !== si) node.dataset.si = si;
+}
+
+// The methods table's body: one row per method, built once, its cells rewritten where they differ.
+function methodRows(body) {
+  if (body.rows.length !== METHODS.length || METHODS.some(([m], i) => body.rows[i].dataset.method !== m)) {
+    body.replaceChildren(...METHODS.map(([m]) => {
+      const tr = document.createElement("tr");
+      tr.dataset.method = m;
+      for (let k = 0; k < 5; k++) tr.appendChild(document.createElement("td"));
+      return tr;
+    }));
+  }
+  return [...body.rows];
 }
 
 // Show an answer of /api/torques in the headline.
@@ -40,21 +58,14 @@ export function renderHeadline(t) {
   }
   setReadout("readout-mu", t.friction_coefficient);
   setReadout("readout-ratio", t.torque_ratio);
-  const body = el("methods-table").querySelector("tbody");
-  body.innerHTML = "";
-  for (const [m, name] of METHODS) {
+  const rows = methodRows(el("methods-table").querySelector("tbody"));
+  METHODS.forEach(([m, name], i) => {
     const r = t.methods[m];
     const e = m === "exact" ? {} : t.errors[m];
-    const tr = document.createElement("tr");
-    tr.dataset.method = m;
-    for (const text of [name, r ? fmt(r.spindle_torque, 5) : "–", r ? fmt(r[t.drive_torque], 5) : "–",
-                        m === "exact" ? "" : percent(e.spindle_torque), m === "exact" ? "" : percent(e[t.drive_torque])]) {
-      const td = document.createElement("td");
-      td.textContent = text;
-      tr.appendChild(td);
-    }
-    body.appendChild(tr);
-  }
+    [name, r ? fmt(r.spindle_torque, 5) : "–", r ? fmt(r[t.drive_torque], 5) : "–",
+     m === "exact" ? "" : percent(e.spindle_torque), m === "exact" ? "" : percent(e[t.drive_torque])]
+      .forEach((text, k) => write(rows[i].cells[k], text));
+  });
 }
 
 // With the STI pattern switched on the steady torques above hold only after planarization: say where the
@@ -65,8 +76,9 @@ export function renderStartTorques(sim, patternOn) {
   const s = sim && !sim.skipped ? sim.series : null;
   const start = (name) => (s && s[name] && s[`${name}_pattern`] ? s[name][0] : null);
   const ms = start("spindle_torque"), mr = start("roller_torque");
-  note.hidden = !patternOn || ms === null;
-  if (note.hidden) { note.textContent = ""; return; }
-  note.textContent = `With the STI pattern the torques start at M_s = ${fmt(ms, 4)} N·m and M_r = ${fmt(mr, 4)} N·m `
-    + "(t = 0, in the torque-over-time plot) and fall to the steady values above once the wafer is planarized.";
+  const hide = !patternOn || ms === null;
+  if (note.hidden !== hide) note.hidden = hide;
+  if (hide) { write(note, ""); return; }
+  write(note, `With the STI pattern the torques start at M_s = ${fmt(ms, 4)} N·m and M_r = ${fmt(mr, 4)} N·m `
+    + "(t = 0, in the torque-over-time plot) and fall to the steady values above once the wafer is planarized.");
 }

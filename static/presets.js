@@ -53,7 +53,8 @@ export class PresetMenu {
     const picked = this.presets.find((p) => p.name === this.picked);
     const match = picked && sameParams(this.state.params, picked.full) ? picked
       : matchingPreset(this.presets, this.state.params);
-    this.select.value = match ? match.name : "";
-    this.select.title = match ? match.description : "Custom settings";
+    const value = match ? match.name : "", title = match ? match.description : "Custom settings";
+    if (this.select.value !== value) this.select.value = value; // (a write restyles every option)
+    if (this.select.title !== title) this.select.title = title;
   }
 }

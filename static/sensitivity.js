@@ -247,20 +247,22 @@ export class SensitivityCard {
     gd.dataset.rendered = String(Number(gd.dataset.rendered || 0) + 1);
     gd.dataset.output = out;
     const list = this.$("sens-reasons");
-    // the reasons change far less often than the values: the list is written anew only when they do
-    const reasons = JSON.stringify(bars.map((b) => [b.path, b.symbol, b.reason]));
-    if (list.dataset.reasons !== reasons) {
-      list.dataset.reasons = reasons;
-      list.innerHTML = "";
-      for (const b of bars) {
+    // one item per bar, in the bars' order: built anew when the parameters or their order change,
+    // else each item's text rewritten where it differs (the reasons quote values that move each step)
+    const items = [...list.children];
+    if (items.length !== bars.length || bars.some((b, i) => items[i].dataset.parameter !== b.path)) {
+      list.replaceChildren(...bars.map((b) => {
         const li = document.createElement("li");
         li.dataset.parameter = b.path;
-        const sym = document.createElement("strong");
-        sym.textContent = `${b.symbol}: `;
-        li.append(sym, b.reason);
-        list.appendChild(li);
-      }
+        li.append(document.createElement("strong"), "");
+        return li;
+      }));
     }
+    bars.forEach((b, i) => {
+      const [sym, text] = list.children[i].childNodes;
+      if (sym.textContent !== `${b.symbol}: `) sym.textContent = `${b.symbol}: `;
+      if (text.data !== b.reason) text.data = b.reason;
+    });
     this.card.classList.remove("stale");
   }
 
