@@ -936,3 +936,34 @@ def test_bars_that_change_places_are_moved_in_place_where_plotly_draws_them(expl
         assert _numbers(mine["d"]) == pytest.approx(_numbers(theirs["d"]), abs=0.02)
         assert mine["box"] == pytest.approx(theirs["box"], abs=1)
     page.problems.assert_none()
+
+
+# Mutations of the headline over slider steps: the methods table's rows (the same elements, their
+# numbers) and every change of the start-torque note's `hidden` attribute.
+WATCH_HEADLINE = """() => {
+  window.__noteFlips = 0;
+  window.__rows = [...document.querySelectorAll('#methods-table tbody tr')];
+  new MutationObserver((records) => { window.__noteFlips += records.length; })
+    .observe(document.getElementById('headline-start'), { attributes: true, attributeFilter: ['hidden'] });
+}"""
+
+
+def test_a_step_rewrites_the_headline_numbers_in_the_same_rows_and_leaves_the_note_shown(explorer, page):
+    _open_plot(explorer, "lesson=patterned-wafer", "torque-time")
+    assert page.locator("#headline-start").is_visible()  # the pattern's starting torques are quoted
+    page.evaluate(WATCH_HEADLINE)
+    before = page.locator("#methods-table tbody").inner_text()
+    for d in (1, 1, -1):
+        _step(explorer, "slider-process-pad_speed", d)
+    out = page.evaluate("""() => {
+      const rows = [...document.querySelectorAll('#methods-table tbody tr')];
+      const tq = window.cmpExplorer.app.cache.data('torques');
+      return { same: rows.length === 3 && rows.every((r, i) => r === window.__rows[i]),
+               methods: rows.map((r) => r.dataset.method), exact: rows[0].cells[1].textContent,
+               answer: tq.methods.exact.spindle_torque, flips: window.__noteFlips,
+               note: document.getElementById('headline-start').textContent }; }""")
+    assert out["same"] and out["methods"] == ["exact", "linear", "fast_pad"]
+    assert page.locator("#methods-table tbody").inner_text() != before
+    assert float(out["exact"]) == pytest.approx(out["answer"], rel=1e-4)  # 5 significant digits
+    assert out["flips"] == 0 and "M_s =" in out["note"]  # shown throughout, with the new numbers
+    page.problems.assert_none()
