@@ -48,11 +48,13 @@ from .warmup import Warmup
 #: plotly.js as shipped inside the installed plotly Python package (no CDN).
 PLOTLY_JS = Path(plotly.__file__).resolve().parent / "package_data" / "plotly.min.js"
 
-#: One router per resource, mounted under /api.
-API_ROUTERS = [parameters.router, presets.router, units.router, torques.router, integrals.router,
-               friction.router, kinematics.router, conditioning.router, pattern.router,
-               simulate.router, scene.router, lessons.router, monitor.router, studies.router, outputs.router,
-               sweep.router, sensitivity.router, jobs.router, health.router]
+#: One router per resource, mounted under /api. A request is matched against the routes in this
+#: order, a regular expression each: the model routes a slider step asks for come first (matching
+#: /api/simulate after the 30 routes before it cost more than half a millisecond a request).
+API_ROUTERS = [torques.router, simulate.router, conditioning.router, kinematics.router, friction.router,
+               integrals.router, pattern.router, scene.router, parameters.router, presets.router,
+               units.router, lessons.router, monitor.router, studies.router, outputs.router, sweep.router,
+               sensitivity.router, jobs.router, health.router]
 
 
 class ServerTiming(security.ResponseStartMiddleware):
