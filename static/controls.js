@@ -304,7 +304,8 @@ export class Controls {
         set(c.slider, "disabled", isAuto);
         if (how.from !== "slider" && typeof v === "number") set(c.slider, "value", String(this.#toPos(spec, v)));
         const shown = typeof v === "number" ? `${fmt(this.units.toDisplay(v, unit), 4)} ${unitLabel(unit)}` : "auto";
-        if (c.slider.getAttribute("aria-valuetext") !== shown.trim()) c.slider.setAttribute("aria-valuetext", shown.trim());
+        const text = shown.trim();
+        if (c.slider.getAttribute("aria-valuetext") !== text) c.slider.setAttribute("aria-valuetext", text);
       }
     }
   }

@@ -59,7 +59,8 @@ function barMove(gd, fd, t) {
   const { zmin, zmax } = t, vals = tb.tickvals, text = tb.ticktext;
   if (fd.showscale === false) return () => {}; // no bar drawn
   if (!ax || cb.orientation !== "v" || cb.ticks || !cb.showticklabels) return null;
-  if (cb.tickmode !== "array" || tb.tickmode !== "array" || !isArray(vals) || !isArray(text) || vals.length !== text.length) return null;
+  if (cb.tickmode !== "array" || tb.tickmode !== "array") return null;
+  if (!isArray(vals) || !isArray(text) || vals.length !== text.length) return null;
   // ticks inside the range, ascending (plotly shows those and no others), labels of plain text
   if (vals.some((v, i) => !finite(v) || v < zmin || v > zmax || (i > 0 && v <= vals[i - 1]))) return null;
   if (text.some((s) => typeof s !== "string" || !/^[\u2212\-+0-9.,eE ]+$/.test(s))) return null;
