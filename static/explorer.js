@@ -203,13 +203,14 @@ export class Explorer {
   }
 
   // `sources`: those of the update cycle drawing it; while the time series it fetches is on its way,
-  // the note on the starting torques stays as it is (it followed each answer, and blinked at each step).
+  // the note on the starting torques stays as it is (it followed each answer, and blinked at each
+  // step), unless the pattern is off: then it goes at once.
   #headline(view = this.state, sources = null) {
     const t = this.cache.data(ALWAYS);
     if (t) renderHeadline(t);
-    const current = this.cache.isCurrent("simulate", view);
-    if (!current && sources?.includes("simulate")) return;
-    renderStartTorques(current ? this.cache.data("simulate") : null, Boolean(view.get("pattern.enabled")));
+    const current = this.cache.isCurrent("simulate", view), pattern = Boolean(view.get("pattern.enabled"));
+    if (!current && pattern && sources?.includes("simulate")) return;
+    renderStartTorques(current ? this.cache.data("simulate") : null, pattern);
   }
 
   // ----------------------------------------------------------------- the update cycle

@@ -966,4 +966,7 @@ def test_a_step_rewrites_the_headline_numbers_in_the_same_rows_and_leaves_the_no
     assert page.locator("#methods-table tbody").inner_text() != before
     assert float(out["exact"]) == pytest.approx(out["answer"], rel=1e-4)  # 5 significant digits
     assert out["flips"] == 0 and "M_s =" in out["note"]  # shown throughout, with the new numbers
+    page.evaluate("window.cmpExplorer.state.set('pattern.enabled', false)")  # no pattern: no note
+    explorer.settle()
+    assert page.locator("#headline-start").is_hidden()
     page.problems.assert_none()
