@@ -1,15 +1,19 @@
 """Which numba kernels each API router needs, and the dependency that waits for them.
 
-A request to a model route waits (in the thread pool) until the start-up
-warm-up (:class:`app.warmup.Warmup`) has compiled the kernels of the modules
-it uses, so that a page opened during the first start gets its answers a few
-seconds later instead of an error, and no request's time budget counts
-compilation. Routers not listed in either table wait for every module.
+A request to a model route waits until the start-up warm-up
+(:class:`app.warmup.Warmup`) has compiled the kernels of the modules it uses,
+so that a page opened during the first start gets its answers a few seconds
+later instead of an error, and no request's time budget counts compilation.
+Routers not listed in either table wait for every module. Once the kernels are
+ready the check costs nothing: the dependency is ``async`` and only a request
+that has to wait waits in a worker thread (a synchronous dependency took a
+thread-pool round trip at every request).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import asyncio
+from collections.abc import Awaitable, Callable
 
 from fastapi import Depends, Request
 
@@ -38,9 +42,11 @@ def kernels_for(prefix: str) -> list:
     return [Depends(_waiter(KERNELS_BY_ROUTER.get(prefix)))]
 
 
-def _waiter(modules: tuple[str, ...] | None) -> Callable[[Request], None]:
-    def wait_for_kernels(request: Request) -> None:
+def _waiter(modules: tuple[str, ...] | None) -> Callable[[Request], Awaitable[None]]:
+    async def wait_for_kernels(request: Request) -> None:
         w = request.app.state.warmup
-        w.wait(w.modules if modules is None else modules, timeout=WAIT_SECONDS)
+        needed = w.modules if modules is None else modules
+        if not w.wait(needed, timeout=0):  # not all ready: wait off the event loop
+            await asyncio.to_thread(w.wait, needed, WAIT_SECONDS)
 
     return wait_for_kernels
