@@ -2,6 +2,7 @@
 // of them are on screen; drawing a card from the answers of its sources.
 
 import { decimateTraces } from "./decimate.js";
+import { update } from "./dom.js";
 import { exportCsv, exportJson, exportPng, exportSvg, settingsText } from "./exports.js";
 import { afterMove, moveTraces, onRerange, structureKey } from "./redraw.js";
 import { accepts, field } from "./schema.js";
@@ -291,10 +292,10 @@ export class PlotCards {
       }
       if (def.explainByTool) {
         const tool = state.get("tool.kind");
-        const explain = el(`card-${def.id}`).querySelector(".explain"), text = def.explainByTool[tool] ?? def.explain;
-        if (explain.textContent !== text) explain.textContent = text;
+        const explain = el(`card-${def.id}`).querySelector(".explain");
+        update(explain, "textContent", def.explainByTool[tool] ?? def.explain);
       }
-      if (!errBox.hidden) errBox.hidden = true;
+      update(errBox, "hidden", true);
       gd.dataset.rendered = String(Number(gd.dataset.rendered || 0) + 1);
       this.drawn.set(def.id, key);
     } catch (err) {

@@ -10,6 +10,7 @@
 
 import { saveBlob } from "./api.js";
 import { SourceCache } from "./cache.js";
+import { update } from "./dom.js";
 import { DRIVE } from "./headline.js";
 import { fmt } from "./format.js";
 import { ALWAYS, sourcesOf } from "./sources.js";
@@ -325,7 +326,7 @@ export class Compare {
     if (!table) return;
     const current = this.explorer.cache.data(ALWAYS);
     const hide = !this.snapshots.length || !current;
-    if (table.hidden !== hide) table.hidden = hide;
+    update(table, "hidden", hide);
     if (hide) return;
     const drive = DRIVE[current.drive_torque];
     const rows = [["current", "", current, null], ...this.snapshots.map((s) =>
@@ -337,7 +338,7 @@ export class Compare {
       this.#buildTable(table, drive, rows, known);
     }
     const body = table.tBodies[0];
-    const write = (span, text) => { if (span.textContent !== text) span.textContent = text; };
+    const write = (span, text) => update(span, "textContent", text);
     rows.forEach(([, , t, snapName], i) => {
       if (!known(t)) return;
       HEADLINE.forEach(([key, , get], k) => {

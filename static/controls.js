@@ -2,6 +2,7 @@
 // (registry.front, shown above the collapsible groups), ranges and units. The controls follow the
 // store: an edit goes to the state, and every change of the state is shown here.
 
+import { update as set } from "./dom.js";
 import { fmt } from "./format.js";
 import { unitLabel } from "./units.js";
 
@@ -256,23 +257,21 @@ export class Controls {
     this.derived.set(path, value);
     const c = this.controls.get(path);
     if (c && c.number && this.state.get(path) === null) {
-      const text = `auto ${fmt(this.units.toDisplay(value, this.state.unitOf(path)), 4)}`;
-      if (c.number.placeholder !== text) c.number.placeholder = text; // (a write restyles the field)
+      set(c.number, "placeholder", `auto ${fmt(this.units.toDisplay(value, this.state.unitOf(path)), 4)}`);
     }
   }
 
   // Show the state's values (in the current units) in the controls; hide what the tool kind lacks.
   refresh(paths = null, how = {}) {
     const tool = this.state.params.tool?.kind;
-    const show = (el, shown) => { if (el.hidden === shown) el.hidden = !shown; };
+    const show = (el, shown) => set(el, "hidden", !shown);
     for (const c of this.controls.values()) {
       show(c.wrap, !(tool && c.spec.tools && c.spec.tools.length && !c.spec.tools.includes(tool)));
     }
     for (const group of this.groupsEl.querySelectorAll("details.group")) {
       show(group, [...group.querySelectorAll(".param")].some((el) => !el.hidden));
     }
-    // (each property written only where it changes: a write restyles the control even when equal)
-    const set = (node, key, value) => { if (node[key] !== value) node[key] = value; };
+    // (each property written only where it changes, dom.js)
     for (const [path, c] of this.controls) {
       if (paths && !paths.includes(path)) continue;
       const spec = c.spec;

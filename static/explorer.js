@@ -9,6 +9,7 @@ import { ApiError, isAbort } from "./api.js";
 import { PlotCards } from "./cards.js";
 import { Controls } from "./controls.js";
 import { SourceCache } from "./cache.js";
+import { update } from "./dom.js";
 import { renderHeadline, renderStartTorques } from "./headline.js";
 import { plotFontSize } from "./palette.js";
 import { PLOTS } from "./plots.js";
@@ -248,7 +249,7 @@ export class Explorer {
     clearTimeout(busy);
     if (cycle !== this.cycle) return; // a newer update is running
     this.running = null;
-    if (!el("busy").hidden) el("busy").hidden = true;
+    update(el("busy"), "hidden", true);
     if (!failures.length && this.state.key() === paramsKey) this.lastGood = state.params;
     this.#showFailures(failures);
     this.#markInvalid(state);
@@ -280,9 +281,9 @@ export class Explorer {
     el("headline").classList.toggle("stale", invalid);
     const note = el("headline-note");
     if (note) {
-      if (note.hidden === invalid) note.hidden = !invalid;
-      const text = invalid ? "These numbers and the plots are for the last valid setting: correct the marked entry." : "";
-      if (note.textContent !== text) note.textContent = text;
+      update(note, "hidden", !invalid);
+      update(note, "textContent", invalid ? "These numbers and the plots are for the last valid setting: "
+        + "correct the marked entry." : "");
     }
   }
 
@@ -290,8 +291,8 @@ export class Explorer {
     const box = el("global-error");
     if (!failures.length) {
       this.controls.clearErrors();
-      if (!box.hidden) box.hidden = true;
-      if (box.textContent) box.textContent = "";
+      update(box, "hidden", true);
+      update(box, "textContent", "");
       return;
     }
     const seen = new Set();

@@ -1,6 +1,7 @@
 // The headline above the plots: the steady torques of the current setting (POST /api/torques) and
 // the table of the three methods with their errors.
 
+import { update } from "./dom.js";
 import { fmt, percent } from "./format.js";
 
 const el = (id) => document.getElementById(id);
@@ -17,16 +18,14 @@ export const DRIVE = {
 
 const METHODS = [["exact", "exact (eq. 5, 11)"], ["linear", "linear (eq. 7)"], ["fast_pad", "fast pad (eqs. 10, 14)"]];
 
-// Text and attributes are written only where they change: an update cycle that rewrote them all
-// restyled and laid out the headline at every slider step.
-const write = (node, text) => { if (node.textContent !== text) node.textContent = text; };
+const write = (node, text) => update(node, "textContent", text);
 
 // A readout shows the number; its SI value stays in data-si (read by the tests).
 function setReadout(id, value) {
   const node = el(id);
   write(node, fmt(value, 4));
   const si = value === null || value === undefined ? "" : String(value);
-  if (node.dataset.si !== si) node.dataset.si = si;
+  update(node.dataset, "si", si);
 }
 
 // The methods table's body: one row per method, built once, its cells rewritten where they differ.
@@ -77,7 +76,7 @@ export function renderStartTorques(sim, patternOn) {
   const start = (name) => (s && s[name] && s[`${name}_pattern`] ? s[name][0] : null);
   const ms = start("spindle_torque"), mr = start("roller_torque");
   const hide = !patternOn || ms === null;
-  if (note.hidden !== hide) note.hidden = hide;
+  update(note, "hidden", hide);
   if (hide) { write(note, ""); return; }
   write(note, `With the STI pattern the torques start at M_s = ${fmt(ms, 4)} N·m and M_r = ${fmt(mr, 4)} N·m `
     + "(t = 0, in the torque-over-time plot) and fall to the steady values above once the wafer is planarized.");

@@ -296,6 +296,12 @@ function renderStribeck(data, ctx) {
 }
 
 // ---------------------------------------------------------------- |v_r| field on the wafer
+// The smallest of `multiples` (of 1 to 10) times the power of ten below `raw` that is at least `raw`.
+function roundStep(raw, multiples) {
+  const p = 10 ** Math.floor(Math.log10(raw));
+  return multiples.map((m) => m * p).find((s) => s >= raw * (1 - 1e-9));
+}
+
 // A range holding [lo, hi] (a colour range, an axis range), its ends on a round step of about an
 // eighth of the span; the range `was` drawn is kept while it holds the data and they span at least
 // half of it. Over small slider steps a colour bar or an axis then stays (the plot is drawn in
@@ -309,8 +315,7 @@ export function heldRange(lo, hi, was = null) {
     return heldRange(lo < was[0] ? lo - room : lo, hi > was[1] ? hi + room : hi);
   }
   const span = hi - lo || Math.abs(hi) * 0.1 || 1;
-  const raw = span / 8, p = 10 ** Math.floor(Math.log10(raw));
-  const step = [1, 2, 2.5, 5, 10].map((m) => m * p).find((s) => s >= raw * (1 - 1e-9));
+  const step = roundStep(span / 8, [1, 2, 2.5, 5, 10]);
   // (the rounded ends may miss the data by a rounding error: then the data's own end)
   const a = Math.min(lo, Math.floor(lo / step) * step), b = Math.max(hi, Math.ceil(hi / step) * step);
   return b > a ? [a, b] : [a - step, b + step];
@@ -347,8 +352,7 @@ function heldColours(ctx, i, z) {
 export function colourTicks(zmin, zmax) {
   const span = zmax - zmin;
   if (!(span > 0) || !Number.isFinite(span)) return {};
-  const raw = span / 6, p = 10 ** Math.floor(Math.log10(raw));
-  const step = [1, 2, 5, 10].map((m) => m * p).find((s) => s >= raw * (1 - 1e-9));
+  const step = roundStep(span / 6, [1, 2, 5, 10]);
   const digits = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
   const tickvals = [], ticktext = [];
   for (let k = Math.ceil(zmin / step - 1e-9); k <= Math.floor(zmax / step + 1e-9); k++) {

@@ -1,6 +1,8 @@
 // The preset menu and Reset (GET /api/presets): a preset replaces every parameter; the menu shows
 // the preset the current parameters equal, if any.
 
+import { update } from "./dom.js";
+
 // Whether the parameters `a` hold every value of `b` (numbers to 1e-9 relative).
 export function sameParams(a, b) {
   for (const g of Object.keys(b)) {
@@ -54,7 +56,7 @@ export class PresetMenu {
     const match = picked && sameParams(this.state.params, picked.full) ? picked
       : matchingPreset(this.presets, this.state.params);
     const value = match ? match.name : "", title = match ? match.description : "Custom settings";
-    if (this.select.value !== value) this.select.value = value; // (a write restyles every option)
-    if (this.select.title !== title) this.select.title = title;
+    update(this.select, "value", value); // (dom.js: a write restyles every option)
+    update(this.select, "title", title);
   }
 }
