@@ -454,7 +454,9 @@ function renderTrajectory(data, ctx) {
   // the range along the pad held over small steps of the pad speed
   const along = heldAxis(ctx, "xaxis", traces.filter((t) => t.xaxis === "x").map((t) => t.x));
   const layout = baseLayout(ctx, {
-    xaxis: axis(axisTitle("along the pad ξ", lu), { domain: [0, 0.46], ...along }),
+    // (its labels push no margin sideways: the last one reaches into the gap between the plots, and
+    // a range that moves then keeps the plots where they are, inplace_axis.js)
+    xaxis: axis(axisTitle("along the pad ξ", lu), { domain: [0, 0.46], automargin: "height", ...along }),
     yaxis: axis(axisTitle("across the pad y_c", lu)),
     xaxis2: axis(axisTitle("along the belt ξ mod L", lu), { domain: [0.56, 1], range: [0, belt], autorange: false }),
     yaxis2: axis("", { anchor: "x2", matches: "y" }),

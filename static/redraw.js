@@ -7,6 +7,7 @@
 // straight into plotly's SVG paths (inplace.js) and plotly is not called at all.
 
 import { NOTE_AT, SHAPE_AT, drawInPlace, isData, moveMarksInPlace, sameValues } from "./inplace.js";
+import { moveAxesInPlace } from "./inplace_axis.js";
 
 // Per-point arrays: their values are compared one by one, not as part of the structure.
 const DATA_KEYS = new Set(["x", "y", "z", "customdata", "text", "hovertext"]);
@@ -33,10 +34,29 @@ function marksKey(layout) {
            annotations: (layout.annotations || []).map((m) => without(m, NOTE_AT)) };
 }
 
+// An axis whose range the figure gives (held over small steps, plots.js): a new range is drawn in
+// place (inplace_axis.js) or the figure is drawn anew.
+const AXIS = /^[xy]axis\d*$/;
+const held = (a) => Boolean(a) && Array.isArray(a.range) && a.autorange !== true;
+const heldFree = (layout) => Object.fromEntries(Object.entries(layout)
+  .map(([k, v]) => [k, AXIS.test(k) && held(v) ? { ...v, range: undefined } : v]));
+
+// The held axes of `layout` whose range differs from the one in `before`: {xaxis: [lo, hi], ...}.
+function heldMoves(before, layout) {
+  const out = {};
+  for (const [name, a] of Object.entries(layout)) {
+    if (!AXIS.test(name) || !held(a)) continue;
+    const was = before?.[name]?.range;
+    if (!Array.isArray(was) || was[0] !== a.range[0] || was[1] !== a.range[1]) out[name] = a.range.slice();
+  }
+  return out;
+}
+
 // The structure of a figure: traces and layout with every per-point array replaced by its length,
-// the shapes and annotations without their positions, the heatmaps without their colour ranges.
+// the shapes and annotations without their positions, the heatmaps without their colour ranges,
+// the axes whose range the figure gives without it.
 export function structureKey(traces, layout) {
-  const frame = { ...layout, ...marksKey(layout) };
+  const frame = { ...heldFree(layout), ...marksKey(layout) };
   return JSON.stringify([traces.map(withoutColours), frame], (k, v) => (DATA_KEYS.has(k) && isData(v) ? v.length : v));
 }
 
@@ -122,14 +142,20 @@ export function moveTraces(gd, before, traces, layout) {
   }
   // a mark that moved is written into the drawing, or plotly draws the figure anew
   const marks = before.layout && marksMoved(before.layout, layout);
-  if (!changed.length && !marks) return Promise.resolve();
+  const fixed = heldMoves(before.layout, layout); // (a held axis keeps the range the figure gives it)
+  if (!changed.length && !marks && !Object.keys(fixed).length) return Promise.resolve();
   gd._ownRanges = gd._ownRanges || {};
   const ranges = rangeUpdates(gd._fullLayout, gd.layout, traces, gd._ownRanges);
   if (ranges === null) return false;
-  if (!Object.keys(ranges).length && !moves.has(gd) && (!marks || moveMarksInPlace(gd, layout))) {
-    if (!changed.length || inPlace(gd, changed, traces)) return Promise.resolve();
+  for (const name of Object.keys(fixed)) delete ranges[name];
+  const axes = { ...Object.fromEntries(Object.entries(ranges).map(([k, v]) => [k, v.range])), ...fixed };
+  if (!moves.has(gd) && (!marks || moveMarksInPlace(gd, layout))) {
+    if (!Object.keys(axes).length) {
+      if (!changed.length || inPlace(gd, changed, traces)) return Promise.resolve();
+    } else if (axesInPlace(gd, axes, ranges, changed, traces)) return Promise.resolve();
   }
-  if (onlyInPlace || marks) return false; // x, z or a mark moved: plotly draws the figure anew
+  // x, z, a mark or a held axis moved: plotly draws the figure anew
+  if (onlyInPlace || marks || Object.keys(fixed).length) return false;
   for (const [name, { range }] of Object.entries(ranges)) gd._ownRanges[name] = range;
   const data = changed.map((i) => Object.fromEntries(MOVING.filter((k) => k in traces[i]).map((k) => [k, traces[i][k]])));
   const move = Plotly.animate(gd, { data, traces: changed, layout: ranges },
@@ -138,6 +164,15 @@ export function moveTraces(gd, before, traces, layout) {
     .finally(() => { if (moves.get(gd) === move) moves.delete(gd); });
   moves.set(gd, move);
   return move;
+}
+
+// New ranges `axes` ({name: [lo, hi]}; those of `ranges` set by this module) drawn in place with
+// every line on them (inplace_axis.js).
+function axesInPlace(gd, axes, ranges, changed, traces) {
+  if (!moveAxesInPlace(gd, axes, changed, (indices) => drawInPlace(gd, indices, traces))) return false;
+  for (const name of Object.keys(ranges)) gd._ownRanges[name] = axes[name];
+  gd._inPlace = true;
+  return true;
 }
 
 function inPlace(gd, changed, traces) {
