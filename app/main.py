@@ -19,6 +19,7 @@ from fastapi.staticfiles import StaticFiles
 from . import api_docs, auth, resources, security, viser_proxy
 from .api import errors, limits
 from .api.routes import (
+    batch,
     conditioning,
     friction,
     health,
@@ -49,12 +50,12 @@ from .warmup import Warmup
 PLOTLY_JS = Path(plotly.__file__).resolve().parent / "package_data" / "plotly.min.js"
 
 #: One router per resource, mounted under /api. A request is matched against the routes in this
-#: order, a regular expression each: the model routes a slider step asks for come first (matching
-#: /api/simulate after the 30 routes before it cost more than half a millisecond a request).
-API_ROUTERS = [torques.router, simulate.router, conditioning.router, kinematics.router, friction.router,
-               integrals.router, pattern.router, scene.router, parameters.router, presets.router,
-               units.router, lessons.router, monitor.router, studies.router, outputs.router, sweep.router,
-               sensitivity.router, jobs.router, health.router]
+#: order, a regular expression each: the batch and the model routes a slider step asks for come
+#: first (matching /api/simulate after the 30 routes before it cost more than half a millisecond).
+API_ROUTERS = [batch.router, torques.router, simulate.router, conditioning.router, kinematics.router,
+               friction.router, integrals.router, pattern.router, scene.router, parameters.router,
+               presets.router, units.router, lessons.router, monitor.router, studies.router, outputs.router,
+               sweep.router, sensitivity.router, jobs.router, health.router]
 
 
 class ServerTiming(security.ResponseStartMiddleware):

@@ -34,6 +34,60 @@ export async function postJSON(url, body, signal) {
   return resp.json();
 }
 
+// The model routes a slider step draws from: asked for in the same turn of the event loop, they
+// travel as one POST /api/batch (app/api/routes/batch.py), each answered as its route answers it.
+// One fetch less per source and step: about 2 ms of the main thread each, and the server's HTTP.
+const BATCHED = new Set(["/api/torques", "/api/simulate", "/api/conditioning", "/api/kinematics",
+  "/api/friction", "/api/integrals/map", "/api/pattern", "/api/sensitivity"]);
+const BATCH_MAX = 8; // items per batch (the server's limit)
+let queued = null; // the requests asked in this turn, sent at its end
+
+const cancelled = () => new DOMException("The request was cancelled.", "AbortError");
+
+function settle(item, ok, value) {
+  if (item.done) return;
+  item.done = true;
+  (ok ? item.resolve : item.reject)(value);
+}
+
+// Send `items` ({url, body, ...}) in one request (a plain POST when there is one) and settle each
+// with its answer; the request is cancelled once all of them are.
+function sendBatch(items) {
+  const controller = new AbortController();
+  for (const item of items) item.batch = { controller, items };
+  const answers = items.length === 1
+    ? postJSON(items[0].url, items[0].body, controller.signal).then((body) => [{ status: 200, body }])
+    : postJSON("/api/batch", { requests: items.map((i) => ({ path: i.url, body: i.body })) }, controller.signal)
+      .then((r) => r.answers);
+  answers.then((list) => items.forEach((item, k) => {
+    const a = list[k];
+    if (a && a.status >= 200 && a.status < 300) settle(item, true, a.body);
+    else settle(item, false, new ApiError(a?.status ?? 500, a?.body?.detail ?? "no answer"));
+  }), (err) => items.forEach((item) => settle(item, false, err)));
+}
+
+function sendQueued() {
+  const items = queued.filter((i) => !i.done);
+  queued = null;
+  for (let k = 0; k < items.length; k += BATCH_MAX) sendBatch(items.slice(k, k + BATCH_MAX));
+}
+
+// postJSON, with the requests of the model routes asked in one turn of the event loop sent together;
+// each resolves, fails (ApiError) or is cancelled (`signal`) on its own.
+export function postModel(url, body, signal) {
+  if (!BATCHED.has(url)) return postJSON(url, body, signal);
+  return new Promise((resolve, reject) => {
+    if (signal?.aborted) { reject(cancelled()); return; }
+    const item = { url, body, resolve, reject, done: false, batch: null };
+    if (!queued) { queued = []; queueMicrotask(sendQueued); }
+    queued.push(item);
+    signal?.addEventListener("abort", () => {
+      settle(item, false, cancelled());
+      if (item.batch && item.batch.items.every((i) => i.done)) item.batch.controller.abort();
+    }, { once: true });
+  });
+}
+
 // A POST asked for before it is needed (during a drag, for the next update cycle while this one
 // draws) and taken by the code that needs it: held under the key of its request, at most one.
 export class EarlyRequest {
@@ -44,7 +98,7 @@ export class EarlyRequest {
     if (this.#held?.key === key) return;
     this.drop();
     const controller = new AbortController();
-    const promise = postJSON(url, body, controller.signal);
+    const promise = postModel(url, body, controller.signal);
     promise.catch(() => {}); // its failure is that of the code that takes it
     this.#held = { key, controller, promise };
   }
@@ -57,7 +111,7 @@ export class EarlyRequest {
     if (held?.key === key) return held;
     held?.controller.abort();
     const controller = new AbortController();
-    return { controller, promise: postJSON(url, body, controller.signal) };
+    return { controller, promise: postModel(url, body, controller.signal) };
   }
 
   drop() {

@@ -134,13 +134,13 @@ def test_drive_torque_follows_the_tool_kind(client):
 
 def test_the_routes_a_slider_step_asks_for_are_matched_first():
     """A request is matched against the app's routes in order (one regular expression each): the
-    model routes the page asks for at each slider step lead the API, ahead of the routes a page asks
-    for once (parameters, units, presets) and the studies, jobs and health routes."""
+    batch and the model routes the page asks for at each slider step lead the API, ahead of the
+    routes a page asks for once (parameters, units, presets) and the studies, jobs and health routes."""
     from cmp_explorer.main import API_ROUTERS
     from fastapi.routing import APIRoute
 
     paths = [r.path for router in API_ROUTERS for r in router.routes if isinstance(r, APIRoute)]
-    step = ["/torques", "/simulate", "/conditioning", "/kinematics", "/friction"]
+    step = ["/batch", "/torques", "/simulate", "/conditioning", "/kinematics", "/friction"]
     first = [p for p in paths if any(p.startswith(s) for s in step)]
     assert paths[:len(first)] == first and len(first) >= len(step)
     assert paths.index("/parameters") > len(first)

@@ -126,6 +126,15 @@ def test_each_route_accepts_the_token_as_header_and_cookie(team, kind, method, p
         assert "access-control-allow-origin" not in r.headers
 
 
+def test_a_batch_needs_the_token_and_its_items_are_served_with_it(team):
+    body = {"requests": [{"path": "/api/torques", "body": {}}, {"path": "/api/kinematics", "body": {}}]}
+    r = httpx.post(f"{team.base}/api/batch", json=body, timeout=60)
+    assert r.status_code == 401 and "access token" in r.json()["detail"][0]["msg"]
+    r = httpx.post(f"{team.base}/api/batch", json=body, timeout=60,
+                   headers={"Authorization": f"Bearer {team.token}"})
+    assert r.status_code == 200 and [a["status"] for a in r.json()["answers"]] == [200, 200]
+
+
 def test_the_token_in_an_api_url_is_accepted_as_is(team):
     r = get(team, "/api/parameters", params={"token": team.token})
     assert r.status_code == 200 and "set-cookie" not in r.headers and "process" in r.text

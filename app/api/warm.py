@@ -19,7 +19,7 @@ from fastapi import Depends, Request
 
 #: Routers whose requests call no kernel.
 NO_KERNELS = frozenset({"/health", "/parameters", "/units", "/presets", "/kinematics", "/pattern",
-                        "/studies"})
+                        "/studies", "/batch"})  # (a batch's items wait as their routes do)
 _STEADY = ("integrals", "torque", "friction")
 #: Kernel modules (names of :data:`cmpmodel.KERNEL_MODULES`) by router prefix.
 KERNELS_BY_ROUTER: dict[str, tuple[str, ...]] = {

@@ -208,15 +208,16 @@ def test_busy_indicator_and_stale_requests_cancelled(explorer, page):
     explorer.open()
     held = []
 
-    def hold_first(route):  # the first torques request hangs; later ones go through
+    def hold_first(route):  # the first request of the step hangs; later ones go through
         if held:
             route.continue_()
         else:
             held.append(route)
 
-    page.route("**/api/torques", hold_first)
+    # a step's model requests travel together (POST /api/batch)
+    page.route("**/api/batch", hold_first)
     aborted = []
-    page.on("requestfailed", lambda r: aborted.append(r.url) if "/api/torques" in r.url else None)
+    page.on("requestfailed", lambda r: aborted.append(r.url) if "/api/batch" in r.url else None)
     page.locator("#slider-process-pressure").focus()
     page.keyboard.press("ArrowRight")
     # a request slower than 200 ms shows the busy indicator
@@ -230,7 +231,7 @@ def test_busy_indicator_and_stale_requests_cancelled(explorer, page):
     assert aborted, "the stale request was not cancelled"
     assert explorer.settle()["ok"]
     assert page.locator("#busy").is_hidden()
-    page.unroute("**/api/torques")
+    page.unroute("**/api/batch")
 
 
 def test_tool_kind_switch_shows_the_right_controls_and_drive_torque(explorer, page):

@@ -120,7 +120,12 @@ RECORD_AHEAD = """() => {
   const own = window.fetch;
   window.fetch = function (url, opts) {
     const body = opts && typeof opts.body === 'string' ? JSON.parse(opts.body) : null;
-    if (body && body.process) window.__asked.push([performance.now(), String(url), body.process.pad_speed]);
+    // a step's model requests travel together (POST /api/batch): each of them counts
+    const asked = body && Array.isArray(body.requests) ? body.requests.map((r) => [r.path, r.body])
+      : [[String(url), body]];
+    for (const [path, b] of asked) {
+      if (b && b.process) window.__asked.push([performance.now(), path, b.process.pad_speed]);
+    }
     return own.apply(this, arguments);
   };
   document.addEventListener('cmp:updated', (e) => {

@@ -1,0 +1,87 @@
+"""``POST /api/batch``: several model requests in one, as a slider step asks for them.
+
+A step of the explorer needs the answers of two to four model routes for the same setting (the
+torques, the time series, the conditioning, ...). Sent one by one, each costs the browser a fetch
+(about 2 ms of its main thread) and the server its HTTP handling; here they travel together and
+each is answered as its own route answers it: the same validation, limits and errors, its status
+and body in the answer's list, in the order asked. The items are computed concurrently.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from typing import Any, Literal
+
+from fastapi import APIRouter, Request, Response
+from pydantic import BaseModel, Field
+
+router = APIRouter(prefix="/batch", tags=["batch"])
+
+#: The routes a batch may ask for: those a slider step draws from (POST, a JSON body, a JSON answer).
+BATCHABLE = ("/api/torques", "/api/simulate", "/api/conditioning", "/api/kinematics", "/api/friction",
+             "/api/integrals/map", "/api/pattern", "/api/sensitivity")
+MAX_ITEMS = 8
+
+
+class BatchItem(BaseModel):
+    path: Literal[BATCHABLE] = Field(description="the route asked, e.g. /api/torques")  # type: ignore[valid-type]
+    body: dict[str, Any] = Field(default_factory=dict, description="its request body")
+
+
+class BatchRequest(BaseModel):
+    requests: list[BatchItem] = Field(min_length=1, max_length=MAX_ITEMS)
+
+
+class BatchAnswer(BaseModel):
+    status: int = Field(description="the HTTP status the route answered with")
+    body: Any = Field(description="its JSON answer (for an error: {detail: [...]})")
+
+
+class BatchResult(BaseModel):
+    answers: list[BatchAnswer]
+
+
+async def _answer(request: Request, item: BatchItem) -> tuple[int, bytes]:
+    """The status and JSON body of ``item`` served by the app's routes, as a request of its own from
+    the same client (inside the middleware that has let the batch in: its access and size checks)."""
+    body = json.dumps(item.body).encode()
+    routed = ("route", "endpoint", "path_params")  # (set anew when the item's route is matched)
+    scope = {key: value for key, value in request.scope.items() if key not in routed}
+    scope.update(path=item.path, raw_path=item.path.encode(), method="POST", query_string=b"",
+                 headers=[(b"content-type", b"application/json"), (b"accept", b"application/json"),
+                          (b"content-length", str(len(body)).encode())])
+    sent = False
+
+    async def receive():
+        nonlocal sent
+        if not sent:
+            sent = True
+            return {"type": "http.request", "body": body, "more_body": False}
+        await asyncio.Event().wait()  # no more body; the route never asks for it
+
+    status, is_json, chunks = 500, False, []
+
+    async def send(message):
+        nonlocal status, is_json
+        if message["type"] == "http.response.start":
+            status = message["status"]
+            is_json = any(k.lower() == b"content-type" and v.startswith(b"application/json")
+                          for k, v in message.get("headers", []))
+        elif message["type"] == "http.response.body":
+            chunks.append(message.get("body", b""))
+
+    await request.app.router(scope, receive, send)
+    body = b"".join(chunks)
+    if not is_json:  # (every route answers JSON; anything else is carried as an error message)
+        item_error = {"loc": ["body"], "field": "", "msg": body.decode(errors="replace")}
+        body = json.dumps({"detail": [item_error]}).encode()
+    return status, body
+
+
+@router.post("", response_model=BatchResult, summary="Several model requests in one")
+async def batch(request: Request, payload: BatchRequest) -> Response:
+    """Each of ``requests`` answered by its route, concurrently; ``answers`` in the same order."""
+    answers = await asyncio.gather(*(_answer(request, item) for item in payload.requests))
+    parts = [b'{"status":%d,"body":%s}' % (status, body) for status, body in answers]
+    return Response(b'{"answers":[' + b",".join(parts) + b"]}", media_type="application/json")
