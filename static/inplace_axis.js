@@ -226,8 +226,9 @@ function axisWrites(gd, fl, ax, ticks, drawnAt) {
 // which writes nothing when it returns false). Returns whether it did; false having changed nothing.
 export function moveAxesInPlace(gd, ranges, changed, draw) {
   const fl = gd._fullLayout, names = Object.keys(ranges);
+  if (!fl || !fl._plots || !fl._size || !gd._fullData) return false;
   const axes = names.map((n) => fl[n]);
-  if (!fl || !fl._plots || !fl._size || axes.some((ax) => !ax || !drawnAlike(fl, ax))) return false;
+  if (axes.some((ax) => !ax || !drawnAlike(fl, ax))) return false;
   const ids = new Set(axes.map((ax) => ax._id));
   const refs = (m) => ids.has(m.xref) || ids.has(m.yref);
   if ((fl.shapes || []).some(refs) || (fl.annotations || []).some(refs) || (fl.images || []).some(refs)) return false;

@@ -5,6 +5,8 @@ and the whole batch stays under the body-size limit."""
 
 from __future__ import annotations
 
+import threading
+
 import pytest
 
 from app.api.routes.batch import BATCHABLE, MAX_ITEMS
@@ -97,3 +99,22 @@ def test_the_body_size_limit_covers_the_whole_batch():
 def test_a_batch_of_the_same_request_gives_the_same_answer_each_time(client, n):
     answers = batch(client, [("/api/torques", {"process": {"pressure": 20000.0}})] * n)["answers"]
     assert all(a == answers[0] for a in answers) and answers[0]["status"] == 200
+
+
+def test_a_long_batch_blocks_no_other_request(client):
+    # the batch is a coroutine: its items compute in the threadpool, and the server answers others meanwhile
+    long = {"simulation": {"duration": 2000.0, "dt": 0.01}}  # 200,000 steps
+    done = threading.Event()
+
+    def run():
+        batch(client, [("/api/simulate", long), ("/api/simulate", long)])
+        done.set()
+
+    worker = threading.Thread(target=run)
+    worker.start()
+    answered_during = 0
+    while not done.is_set():
+        assert client.get("/api/health").status_code == 200
+        answered_during += not done.is_set()
+    worker.join()
+    assert answered_during >= 3

@@ -122,6 +122,11 @@ def test_numeric_routes_run_in_the_threadpool():
     api = [r for router in API_ROUTERS for r in router.routes]
     assert len(api) >= 9
     for r in api:
+        # (the batch only dispatches: its items are served by their routes, in the threadpool;
+        # tests/test_api_batch.py checks that a long batch blocks no other request)
+        if r.path == "/batch":
+            assert inspect.iscoroutinefunction(r.endpoint)
+            continue
         assert not inspect.iscoroutinefunction(r.endpoint), r.path
 
 

@@ -11,8 +11,8 @@ CALLS = """async () => {
   const { postModel, ApiError, isAbort } = await import('/static/api.js');
   const sent = [];
   const own = window.fetch;
-  window.fetch = function (url, opts) {
-    sent.push([String(url), opts && opts.body]);
+  window.fetch = function (url, opts) { // (the 3D view's own requests left out)
+    if (!String(url).startsWith('/api/scene')) sent.push([String(url), opts && opts.body]);
     return own.apply(this, arguments);
   };
   const kind = (e) => (isAbort(e) ? 'abort' : e instanceof ApiError ? 'api' : 'other');
@@ -61,6 +61,10 @@ def test_calls_in_one_turn_travel_together_and_end_each_on_its_own(explorer, pag
     assert out["one"][0] == "ok" and [url for url, _ in out["oneSent"]] == ["/api/torques"]
     assert [r[0] for r in out["both"]] == ["abort", "abort"]
     assert [u for u, _ in out["bothSent"]] == ["/api/batch"]
+    for _ in range(100):  # (the page's events reach this process a moment later)
+        if any("/api/batch" in url for url in failed):
+            break
+        page.wait_for_timeout(50)
     assert any("/api/batch" in url for url in failed)  # the batch of two was cancelled with them
     assert [url for url, _ in out["otherSent"]] == ["/api/outputs"]
 
