@@ -35,7 +35,8 @@ export async function postJSON(url, body, signal) {
 }
 
 // The model routes a slider step draws from: asked for in the same turn of the event loop, they
-// travel as one POST /api/batch (app/api/routes/batch.py), each answered as its route answers it.
+// travel as one POST /api/batch (app/api/routes/batch.py), each answered as its route answers it,
+// as soon as it is (a line of JSON each).
 // One fetch less per source and step: about 2 ms of the main thread each, and the server's HTTP.
 const BATCHED = new Set(["/api/torques", "/api/simulate", "/api/conditioning", "/api/kinematics",
   "/api/friction", "/api/integrals/map", "/api/pattern", "/api/sensitivity"]);
@@ -50,20 +51,49 @@ function settle(item, ok, value) {
   (ok ? item.resolve : item.reject)(value);
 }
 
+// The lines of JSON of a streamed answer, each passed to `each` as it arrives.
+async function readLines(resp, each) {
+  const reader = resp.body.getReader(), decoder = new TextDecoder();
+  let text = "";
+  for (;;) {
+    const { done, value } = await reader.read();
+    text += decoder.decode(value || new Uint8Array(), { stream: !done });
+    let end;
+    while ((end = text.indexOf("\n")) >= 0) {
+      const line = text.slice(0, end);
+      text = text.slice(end + 1);
+      if (line) each(JSON.parse(line));
+    }
+    if (done) return;
+  }
+}
+
 // Send `items` ({url, body, ...}) in one request (a plain POST when there is one) and settle each
-// with its answer; the request is cancelled once all of them are.
+// with its answer as it arrives (a line of JSON per item); the request is cancelled once all of
+// them are.
 function sendBatch(items) {
   const controller = new AbortController();
   for (const item of items) item.batch = { controller, items };
-  const answers = items.length === 1
-    ? postJSON(items[0].url, items[0].body, controller.signal).then((body) => [{ status: 200, body }])
-    : postJSON("/api/batch", { requests: items.map((i) => ({ path: i.url, body: i.body })) }, controller.signal)
-      .then((r) => r.answers);
-  answers.then((list) => items.forEach((item, k) => {
-    const a = list[k];
-    if (a && a.status >= 200 && a.status < 300) settle(item, true, a.body);
-    else settle(item, false, new ApiError(a?.status ?? 500, a?.body?.detail ?? "no answer"));
-  }), (err) => items.forEach((item) => settle(item, false, err)));
+  const fail = (err) => items.forEach((item) => settle(item, false, err));
+  if (items.length === 1) {
+    postJSON(items[0].url, items[0].body, controller.signal).then((body) => settle(items[0], true, body), fail);
+    return;
+  }
+  const answer = ({ index, status, body }) => {
+    const item = items[index];
+    if (!item) return;
+    if (status >= 200 && status < 300) settle(item, true, body);
+    else settle(item, false, new ApiError(status, body?.detail ?? `${status}`));
+  };
+  fetch("/api/batch", {
+    method: "POST", signal: controller.signal,
+    headers: { "Content-Type": "application/json", Accept: "application/x-ndjson" },
+    body: JSON.stringify({ requests: items.map((i) => ({ path: i.url, body: i.body })) }),
+  }).then(async (resp) => {
+    if (!resp.ok) throw await failure(resp);
+    await readLines(resp, answer);
+    fail(new ApiError(500, "the server sent no answer for this request"));
+  }).catch(fail);
 }
 
 function sendQueued() {

@@ -1,10 +1,11 @@
 """``POST /api/batch`` through the real app: each item is answered exactly as its own route answers it
-(the same JSON, the same 422 naming the field and the allowed range, the running app's limits), in
-the order asked; only the model routes a slider step draws from may be asked, at most eight at once,
-and the whole batch stays under the body-size limit."""
+(the same JSON, the same 422 naming the field and the allowed range, the running app's limits), a
+line of JSON each as soon as it is answered; only the model routes a slider step draws from may be
+asked, at most eight at once, and the whole batch stays under the body-size limit."""
 
 from __future__ import annotations
 
+import json
 import threading
 
 import pytest
@@ -25,10 +26,18 @@ BODIES = {
 }
 
 
+def answers_of(r) -> list[dict]:
+    """The answers of a batch, one line of JSON each ({index, status, body}), in the order asked."""
+    assert r.headers["content-type"].startswith("application/x-ndjson")
+    lines = [json.loads(line) for line in r.text.splitlines()]
+    assert sorted(a["index"] for a in lines) == list(range(len(lines)))  # each item answered once
+    return [{"status": a["status"], "body": a["body"]} for a in sorted(lines, key=lambda a: a["index"])]
+
+
 def batch(client, items, status=200):
     r = client.post("/api/batch", json={"requests": [{"path": p, "body": b} for p, b in items]})
     assert r.status_code == status, r.text[:500]
-    return r.json()
+    return {"answers": answers_of(r)}
 
 
 def test_every_batchable_route_is_covered():
@@ -118,3 +127,10 @@ def test_a_long_batch_blocks_no_other_request(client):
         answered_during += not done.is_set()
     worker.join()
     assert answered_during >= 3
+
+
+def test_a_quick_item_is_sent_before_a_slow_one(client):
+    long = {"simulation": {"duration": 2000.0, "dt": 0.01}}
+    r = client.post("/api/batch", json={"requests": [{"path": "/api/simulate", "body": long},
+                                                     {"path": "/api/torques", "body": {}}]})
+    assert [json.loads(line)["index"] for line in r.text.splitlines()] == [1, 0]

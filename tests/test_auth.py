@@ -8,6 +8,7 @@ checks are seen from a loopback client exactly as from any other.
 from __future__ import annotations
 
 import base64
+import json
 import os
 import re
 import socket
@@ -132,7 +133,9 @@ def test_a_batch_needs_the_token_and_its_items_are_served_with_it(team):
     assert r.status_code == 401 and "access token" in r.json()["detail"][0]["msg"]
     r = httpx.post(f"{team.base}/api/batch", json=body, timeout=60,
                    headers={"Authorization": f"Bearer {team.token}"})
-    assert r.status_code == 200 and [a["status"] for a in r.json()["answers"]] == [200, 200]
+    assert r.status_code == 200
+    answers = [json.loads(line) for line in r.text.splitlines()]
+    assert sorted((a["index"], a["status"]) for a in answers) == [(0, 200), (1, 200)]
 
 
 def test_the_token_in_an_api_url_is_accepted_as_is(team):

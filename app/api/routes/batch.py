@@ -3,8 +3,9 @@
 A step of the explorer needs the answers of two to four model routes for the same setting (the
 torques, the time series, the conditioning, ...). Sent one by one, each costs the browser a fetch
 (about 2 ms of its main thread) and the server its HTTP handling; here they travel together and
-each is answered as its own route answers it: the same validation, limits and errors, its status
-and body in the answer's list, in the order asked. The items are computed concurrently.
+each is answered as its own route answers it: the same validation, limits and errors. The items are
+computed concurrently and each is sent, a line of JSON with its index, status and body, as soon as
+it is answered.
 """
 
 from __future__ import annotations
@@ -13,7 +14,8 @@ import asyncio
 import json
 from typing import Any, Literal
 
-from fastapi import APIRouter, Request, Response
+from fastapi import APIRouter, Request
+from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, Field
 
 router = APIRouter(prefix="/batch", tags=["batch"])
@@ -31,15 +33,6 @@ class BatchItem(BaseModel):
 
 class BatchRequest(BaseModel):
     requests: list[BatchItem] = Field(min_length=1, max_length=MAX_ITEMS)
-
-
-class BatchAnswer(BaseModel):
-    status: int = Field(description="the HTTP status the route answered with")
-    body: Any = Field(description="its JSON answer (for an error: {detail: [...]})")
-
-
-class BatchResult(BaseModel):
-    answers: list[BatchAnswer]
 
 
 async def _answer(request: Request, item: BatchItem) -> tuple[int, bytes]:
@@ -76,12 +69,30 @@ async def _answer(request: Request, item: BatchItem) -> tuple[int, bytes]:
     if not is_json:  # (every route answers JSON; anything else is carried as an error message)
         item_error = {"loc": ["body"], "field": "", "msg": body.decode(errors="replace")}
         body = json.dumps({"detail": [item_error]}).encode()
+    elif b"\n" in body:  # (one line per item)
+        body = json.dumps(json.loads(body)).encode()
     return status, body
 
 
-@router.post("", response_model=BatchResult, summary="Several model requests in one")
-async def batch(request: Request, payload: BatchRequest) -> Response:
-    """Each of ``requests`` answered by its route, concurrently; ``answers`` in the same order."""
-    answers = await asyncio.gather(*(_answer(request, item) for item in payload.requests))
-    parts = [b'{"status":%d,"body":%s}' % (status, body) for status, body in answers]
-    return Response(b'{"answers":[' + b",".join(parts) + b"]}", media_type="application/json")
+@router.post("", summary="Several model requests in one", response_class=StreamingResponse,
+             responses={200: {"description": "one JSON line per item, as each is answered: "
+                              "{index, status, body}", "content": {"application/x-ndjson": {}}}})
+async def batch(request: Request, payload: BatchRequest) -> StreamingResponse:
+    """Each of ``requests`` answered by its route, concurrently. The answer is a line of JSON per item
+    (``{"index": i, "status": ..., "body": ...}``) sent as soon as that item is answered, so that what
+    is quick to compute is not held back by what is not."""
+
+    async def indexed(i: int, item: BatchItem) -> tuple[int, int, bytes]:
+        return (i, *await _answer(request, item))
+
+    async def lines():
+        tasks = [asyncio.ensure_future(indexed(i, item)) for i, item in enumerate(payload.requests)]
+        try:
+            for next_done in asyncio.as_completed(tasks):
+                i, status, body = await next_done
+                yield b'{"index":%d,"status":%d,"body":%s}\n' % (i, status, body)
+        finally:  # the client went away: the items not answered yet are not waited for
+            for task in tasks:
+                task.cancel()
+
+    return StreamingResponse(lines(), media_type="application/x-ndjson")
