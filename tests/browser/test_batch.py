@@ -1,6 +1,6 @@
 """The model requests of a slider step travel together (``postModel`` in static/api.js, POST
 /api/batch), in real headless Chromium: one request per step, each answer the route's own, and
-each item failing or cancelled on its own."""
+each item failing or cancelled on its own; more than a step asks for (a page load) go one by one."""
 
 from __future__ import annotations
 
@@ -38,6 +38,11 @@ CALLS = """async () => {
   c.abort();
   out.both = await Promise.all(both);
   out.bothSent = sent.splice(0);
+  // more than a step asks for (a page load): each alone, in parallel
+  const five = ['/api/torques', '/api/pattern', '/api/kinematics', '/api/friction', '/api/torques']
+    .map((url, i) => end(postModel(url, i === 4 ? { process: { pad_speed: 1.5 } } : {})));
+  out.five = (await Promise.all(five)).map((r) => r[0]);
+  out.fiveSent = sent.splice(0).map(([url]) => url);
   // a route that is not batched goes as it is
   out.other = await end(postModel('/api/outputs', {}));
   out.otherSent = sent.splice(0);
@@ -66,6 +71,9 @@ def test_calls_in_one_turn_travel_together_and_end_each_on_its_own(explorer, pag
             break
         page.wait_for_timeout(50)
     assert any("/api/batch" in url for url in failed)  # the batch of two was cancelled with them
+    assert out["five"] == ["ok"] * 5
+    alone = ["/api/torques", "/api/pattern", "/api/kinematics", "/api/friction", "/api/torques"]
+    assert sorted(out["fiveSent"]) == sorted(alone)
     assert [url for url, _ in out["otherSent"]] == ["/api/outputs"]
 
 
