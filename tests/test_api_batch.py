@@ -134,3 +134,17 @@ def test_a_quick_item_is_sent_before_a_slow_one(client):
     r = client.post("/api/batch", json={"requests": [{"path": "/api/simulate", "body": long},
                                                      {"path": "/api/torques", "body": {}}]})
     assert [json.loads(line)["index"] for line in r.text.splitlines()] == [1, 0]
+
+
+def test_a_fault_in_one_item_is_its_500_and_the_others_are_answered(monkeypatch):
+    from app.api.routes import torques
+
+    def broken(params):
+        raise RuntimeError("a fault in the route")
+
+    monkeypatch.setattr(torques, "compute", broken)
+    with api_client() as c:
+        answers = batch(c, [("/api/torques", {}), ("/api/kinematics", {"field": {"grid": 11}})])["answers"]
+        assert answers[0]["status"] == 500 and "fault" in answers[0]["body"]["detail"][0]["msg"]
+        assert answers[1]["status"] == 200
+        assert c.get("/api/health").status_code == 200  # and the server serves on

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import logging
 from typing import Any, Literal
 
 from fastapi import APIRouter, Request
@@ -19,6 +20,7 @@ from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, Field
 
 router = APIRouter(prefix="/batch", tags=["batch"])
+log = logging.getLogger(__name__)
 
 #: The routes a batch may ask for: those a slider step draws from (POST, a JSON body, a JSON answer).
 BATCHABLE = ("/api/torques", "/api/simulate", "/api/conditioning", "/api/kinematics", "/api/friction",
@@ -64,7 +66,13 @@ async def _answer(request: Request, item: BatchItem) -> tuple[int, bytes]:
         elif message["type"] == "http.response.body":
             chunks.append(message.get("body", b""))
 
-    await request.app.router(scope, receive, send)
+    try:
+        await request.app.router(scope, receive, send)
+    except Exception as exc:  # (a fault of one item's route: that item's 500, the others go on)
+        log.exception("batch item %s failed", item.path)
+        status, is_json = 500, True
+        fault = {"loc": [], "field": "", "msg": f"internal error: {exc}"}
+        chunks = [json.dumps({"detail": [fault]}).encode()]
     body = b"".join(chunks)
     if not is_json:  # (every route answers JSON; anything else is carried as an error message)
         item_error = {"loc": ["body"], "field": "", "msg": body.decode(errors="replace")}
