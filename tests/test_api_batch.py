@@ -9,8 +9,8 @@ import json
 import threading
 
 import pytest
+from cmp_explorer.api.routes.batch import BATCHABLE, MAX_ITEMS
 
-from app.api.routes.batch import BATCHABLE, MAX_ITEMS
 from tests.conftest import api_client
 
 #: A small request of every route a batch may ask for.
@@ -137,14 +137,15 @@ def test_a_quick_item_is_sent_before_a_slow_one(client):
 
 
 def test_a_fault_in_one_item_is_its_500_and_the_others_are_answered(monkeypatch):
-    from app.api.routes import torques
+    from cmp_explorer.api.routes import torques
 
     def broken(params):
         raise RuntimeError("a fault in the route")
 
     monkeypatch.setattr(torques, "compute", broken)
     with api_client() as c:
-        answers = batch(c, [("/api/torques", {}), ("/api/kinematics", {"field": {"grid": 11}})])["answers"]
+        fresh = {"process": {"pad_speed": 1.2345}}  # (not an answer held from an earlier test)
+        answers = batch(c, [("/api/torques", fresh), ("/api/kinematics", {"field": {"grid": 11}})])["answers"]
         assert answers[0]["status"] == 500 and "fault" in answers[0]["body"]["detail"][0]["msg"]
         assert answers[1]["status"] == 200
         assert c.get("/api/health").status_code == 200  # and the server serves on
