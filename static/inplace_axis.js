@@ -116,7 +116,8 @@ function drawnAlike(fl, ax) {
 }
 
 let measurer = null;
-function widths(labels, font) {
+// The widths [px] of `labels` in `font` ({family, size, weight}), measured on a canvas (no layout).
+export function textWidths(labels, font) {
   measurer ||= document.createElement("canvas").getContext("2d");
   measurer.font = `${font.weight === "bold" ? "bold " : ""}${font.size}px ${font.family}`;
   return labels.map((s) => measurer.measureText(s).width);
@@ -139,7 +140,7 @@ function pushed(ax, fl) {
 function keepsLayout(fl, ax, vals, drawn, drawnAt) {
   const font = ax.tickfont, y = ax._id.charAt(0) === "y";
   if (!font || !font.size) return false;
-  const w = widths(vals.map((t) => t.text), font), w0 = widths(drawn.map((t) => t.text), font);
+  const w = textWidths(vals.map((t) => t.text), font), w0 = textWidths(drawn.map((t) => t.text), font);
   const at = vals.map((t) => ax.l2p(t.x));
   const sides = pushed(ax, fl), s = fl._size, len = ax._length;
   if (y) {

@@ -10,6 +10,8 @@
 // the widest label keeps its width, plotly would lay the figure out as drawn, and each label is
 // written where plotly's axis of the bar puts its value.
 
+import { textWidths } from "./inplace_axis.js";
+
 const finite = (v) => typeof v === "number" && Number.isFinite(v);
 const node = (sel) => (sel && typeof sel.node === "function" ? sel.node() : null);
 
@@ -43,14 +45,8 @@ const sameList = (a, b) => a === b || (Array.isArray(a) && Array.isArray(b) && a
 const ascending = (a) => a.every((v, i) => finite(v) && (i === 0 || v > a[i - 1]));
 
 const isArray = (a) => Array.isArray(a) && a.length > 0;
-let measurer = null;
-
-// The width [px] of the widest of `labels` in `font` ({family, size}), measured on a canvas (no layout).
-function widest(labels, font) {
-  measurer ||= document.createElement("canvas").getContext("2d");
-  measurer.font = `${font.weight === "bold" ? "bold " : ""}${font.size}px ${font.family}`;
-  return Math.max(...labels.map((s) => measurer.measureText(s).width));
-}
+// The width [px] of the widest of `labels` in `font`.
+const widest = (labels, font) => Math.max(...textWidths(labels, font));
 
 // The colour bar of the heatmap `fd` moved to the colour range and ticks of `t`: the function that
 // writes its labels and plotly's records of it, or null when plotly has to draw the bar.
